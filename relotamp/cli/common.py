@@ -1,0 +1,48 @@
+"""Shared CLI plumbing: error reporting with exit codes, consoles, safe file writing."""
+
+from __future__ import annotations
+
+import functools
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TypeVar
+
+import typer
+from rich.console import Console
+
+from relotamp.errors import InputError, RelotampError
+
+out = Console(emoji=False)
+err = Console(stderr=True, emoji=False)
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def reports_errors(func: F) -> F:
+    """Turn relotamp errors into a message on stderr and the error's exit code."""
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return func(*args, **kwargs)
+        except RelotampError as exc:
+            err.print(f"[bold red]error:[/] {exc}", highlight=False, markup=True, soft_wrap=True)
+            raise typer.Exit(exc.exit_code) from None
+        except KeyboardInterrupt:
+            err.print("interrupted")
+            raise typer.Exit(130) from None
+
+    return wrapper  # type: ignore[return-value]
+
+
+def write_new_file(path: Path, text: str, force: bool) -> None:
+    """Write `text`, refusing to replace an existing file unless `force`."""
+    if path.exists() and not force:
+        raise InputError(f"{path} exists; pass --force to overwrite it")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text, encoding="utf-8")
+
+
+def is_tty() -> bool:
+    return sys.stderr.isatty()

@@ -1,0 +1,45 @@
+"""Entry point of the `relotamp` command.  Keep imports here light (no pydrake)."""
+
+from __future__ import annotations
+
+import warnings
+
+import typer
+
+from relotamp import __version__
+from relotamp.cli import plugin_commands, task_commands
+
+app = typer.Typer(
+    name="relotamp",
+    help="Plan, verify, view and execute rearrangement by a car-like pushing robot (ReloPush-BOSS).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Warnings (e.g. a broken plugin) as one readable line, without source context."""
+    from relotamp.cli.common import err
+
+    err.print(f"[yellow]warning:[/] {message}", highlight=False, soft_wrap=True)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"relotamp {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def main(
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="print the version"),
+) -> None:
+    """relotamp command line."""
+    warnings.showwarning = _show_warning
+
+
+app.command("validate")(task_commands.validate)
+app.command("schema")(task_commands.schema)
+app.command("import-relopush")(task_commands.import_relopush)
+app.command("plugins")(plugin_commands.plugins)

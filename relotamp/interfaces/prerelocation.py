@@ -1,0 +1,64 @@
+"""Prerelocation optimiser interface: an intermediate pose that makes a push feasible."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from relotamp.planner.context import PlanningContext
+    from relotamp.planner.state import WorldState
+
+
+@dataclass(frozen=True)
+class PrerelocationProblem:
+    """Object `obj` must go from its current pose, pushed on face `start_face`, to its goal,
+    arriving with the robot at goal pushing pose `goal_pose` (3,).  The direct Dubins push is
+    infeasible.  The optimiser proposes `o_pre`: push P1 from the start pushing pose to the
+    arrival pose at `o_pre` (same face), leave contact, and push P2 from some departure face
+    of `o_pre` to `goal_pose`."""
+
+    obj: int
+    start_face: int
+    goal_face: int
+    start_pose: np.ndarray  # robot pushing pose at the object's current pose
+    goal_pose: np.ndarray  # robot pushing pose at the goal
+
+
+@dataclass(frozen=True)
+class PrerelocationResult:
+    """A verified prerelocation, or a failure with its reason.
+
+    On success: `o_pre` (3,) object pose; `arrival_face` (= start face) and
+    `departure_face`; the two push paths as (word, segments) of the motion primitive, whose
+    lengths sum to `cost` (m).  Both pushes are already collision-checked exactly by the
+    optimiser (robot with the object at the bumper, whole footprint inside the workspace).
+    `stats` holds per-optimisation records (seed cost, optimum, solver status, time...).
+    """
+
+    success: bool
+    o_pre: np.ndarray | None = None
+    departure_face: int = -1
+    p1: tuple[int, np.ndarray] | None = None
+    p2: tuple[int, np.ndarray] | None = None
+    cost: float = float("inf")
+    reason: str = ""
+    stats: dict[str, Any] = field(default_factory=dict)
+
+
+class PrerelocationOptimizer(ABC):
+    """Finds o_pre minimising L(P1) + L(P2) (paper eqs. 1-5), or reports why it cannot.
+
+    Contract: returns within `deadline` (a `time.monotonic()` value); deterministic given
+    the context's seed; never returns an unchecked pose: every success has been accepted by
+    the exact sweep check of `ctx`.  Raises nothing for geometric failure.
+    """
+
+    @abstractmethod
+    def solve(
+        self, ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem, deadline: float
+    ) -> PrerelocationResult:
+        """Best prerelocation found, or a failure result."""

@@ -1,0 +1,60 @@
+"""Transit planner interface: collision-free motion of the robot without an object."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from relotamp.interfaces.segments import PathPiece
+
+
+@dataclass(frozen=True)
+class TransitQuery:
+    """What a transit planner needs to know.
+
+    `collision_free(poses (N, 3)) -> (N,) bool` is True where the robot footprint at that
+    pose is inside the workspace and overlaps no object; it is the exact check and already
+    includes the safety margin.  `bounds` is (xmin, ymin, xmax, ymax) of the workspace in
+    metres; `radius` the minimum turning radius ρ_np; `resolution` the map resolution.
+    """
+
+    start: np.ndarray
+    goal: np.ndarray
+    radius: float
+    bounds: tuple[float, float, float, float]
+    resolution: float
+    collision_free: Callable[[np.ndarray], np.ndarray]
+    obstacle_polygons: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 2)))
+
+
+@dataclass(frozen=True)
+class TransitResult:
+    """A planned transit, or a failure with a human-readable reason.
+
+    On success `pieces` drive the robot from `start` exactly to `goal` (within 1e-6 m and
+    rad) and `length` is their total length.  On failure `pieces` is empty and `reason`
+    says why (start/goal in collision, expansion budget, time budget, no path).
+    """
+
+    success: bool
+    pieces: tuple[PathPiece, ...] = ()
+    length: float = float("inf")
+    reason: str = ""
+    expansions: int = 0
+    wall_time: float = 0.0
+
+
+class TransitPlanner(ABC):
+    """Plans robot motion between two poses without an object at the bumper.
+
+    May reverse.  Must respect `deadline` (a `time.monotonic()` value) and its own
+    expansion budget and return a failed `TransitResult` instead of raising when no path is
+    found.  Must be deterministic for the same query.
+    """
+
+    @abstractmethod
+    def plan(self, query: TransitQuery, deadline: float | None = None) -> TransitResult:
+        """Plan from `query.start` to `query.goal`."""

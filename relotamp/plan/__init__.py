@@ -1,0 +1,1 @@
+"""Plans: the model (plan files), trajectory sampling and export, and the independent verifier."""

@@ -1,0 +1,134 @@
+"""The plan file model, schema version 1.
+
+A plan is an ordered list of actions; each holds its robot path as segments of
+constant-curvature pieces (see `relotamp.interfaces.segments`), plus the parameters of the
+primitive that produced them (Dubins word and lengths, transit planner pieces), so that
+the verifier and executors can re-create the exact path without the planner.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from relotamp.task.model import Pose2
+
+PLAN_SCHEMA_VERSION = 1
+
+ActionKind = Literal["transit", "push", "prerelocation", "obstacle_relocation"]
+PUSH_KINDS = ("push", "prerelocation", "obstacle_relocation")
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(strict=True, frozen=True, extra="forbid")
+
+
+class Piece(_Model):
+    """Constant curvature (1/m, left positive) driven for `length` m in `gear` (+1/-1)."""
+
+    curvature: float
+    gear: Literal[1, -1]
+    length: float = Field(ge=0)
+
+
+class PathSegment(_Model):
+    """A path produced by one primitive call, starting at robot pose `start`."""
+
+    primitive: str = Field(description="component that produced it, e.g. 'dubins', 'hybrid-astar', 'straight'")
+    word: str | None = Field(None, description="e.g. 'LSR' for Dubins; None for search-based transits")
+    radius: float | None = Field(None, gt=0, description="turning radius used (m)")
+    segment_lengths: list[float] | None = Field(None, description="Dubins segment lengths (m)")
+    start: Pose2
+    pieces: list[Piece]
+
+    @property
+    def length(self) -> float:
+        return sum(p.length for p in self.pieces)
+
+
+class Action(_Model):
+    """One step: a transit (no contact) or a push of `object` on its face `face`."""
+
+    kind: ActionKind
+    object: str | None = None
+    face: int | None = Field(None, ge=0, description="index of the object's face at the bumper")
+    segments: list[PathSegment]
+    object_before: Pose2 | None = None
+    object_after: Pose2 | None = None
+    note: str = ""
+
+    @property
+    def length(self) -> float:
+        return sum(s.length for s in self.segments)
+
+
+class SearchStats(_Model):
+    graph_builds: int = 0
+    edges_evaluated: int = 0
+    edges_reused: int = 0
+    dfs_nodes: int = 0
+    backtracks: int = 0
+    transit_queries: int = 0
+    transit_failures: int = 0
+    optimizer_calls: int = 0
+
+
+class Metrics(_Model):
+    pushing_length: float = Field(description="every push segment, relocations included (m)")
+    path_length: float = Field(description="push + transit (m)")
+    transit_length: float
+    n_actions: int
+    n_prerelocations: int
+    n_obstacle_relocations: int
+    search: SearchStats = Field(default_factory=SearchStats)
+
+
+class ComponentInfo(_Model):
+    name: str
+    version: str
+
+
+class PlanMeta(_Model):
+    task_hash: str = Field(description="sha256 of the canonical task JSON")
+    task_name: str = ""
+    method: str
+    components: dict[str, ComponentInfo] = Field(default_factory=dict)
+    parameters: dict[str, Any] = Field(default_factory=dict)
+    seed: int
+    wall_time: float = Field(description="planning wall time (s)")
+    cpu_time: float = Field(description="planning CPU time of the process (s)")
+    relotamp_version: str
+    optimizer_records: list[dict[str, Any]] = Field(default_factory=list)
+
+
+class Plan(_Model):
+    version: Literal[1] = PLAN_SCHEMA_VERSION
+    robot_start: Pose2
+    actions: list[Action]
+    metrics: Metrics
+    meta: PlanMeta
+
+
+def compute_metrics(actions: list[Action], search: SearchStats | None = None) -> Metrics:
+    """Lengths and counts of a list of actions (the one place they are summed)."""
+    push = sum(a.length for a in actions if a.kind in PUSH_KINDS)
+    transit = sum(a.length for a in actions if a.kind == "transit")
+    return Metrics(
+        pushing_length=push,
+        path_length=push + transit,
+        transit_length=transit,
+        n_actions=len(actions),
+        n_prerelocations=sum(a.kind == "prerelocation" for a in actions),
+        n_obstacle_relocations=sum(a.kind == "obstacle_relocation" for a in actions),
+        search=search or SearchStats(),
+    )
+
+
+def task_hash(task) -> str:
+    """Stable hash of a task's content (its canonical JSON)."""
+    import hashlib
+    import json
+
+    canonical = json.dumps(task.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(canonical.encode()).hexdigest()
