@@ -13,8 +13,8 @@ from rich.console import Console
 
 from relotamp.errors import InputError, RelotampError
 
-out = Console(emoji=False)
-err = Console(stderr=True, emoji=False)
+out = Console(emoji=False, width=None if sys.stdout.isatty() else 160)
+err = Console(stderr=True, emoji=False, width=None if sys.stderr.isatty() else 160)
 
 F = TypeVar("F", bound=Callable[..., Any])
 

@@ -7,7 +7,7 @@ import warnings
 import typer
 
 from relotamp import __version__
-from relotamp.cli import plugin_commands, task_commands
+from relotamp.cli import plan_commands, plan_file_commands, plugin_commands, task_commands
 
 app = typer.Typer(
     name="relotamp",
@@ -43,3 +43,7 @@ app.command("validate")(task_commands.validate)
 app.command("schema")(task_commands.schema)
 app.command("import-relopush")(task_commands.import_relopush)
 app.command("plugins")(plugin_commands.plugins)
+app.command("plan")(plan_commands.plan)
+app.command("methods")(plan_commands.methods)
+app.command("verify")(plan_file_commands.verify)
+app.command("export")(plan_file_commands.export)

@@ -30,7 +30,7 @@ class ObstacleClearing(ABC):
     """Chooses a relocation for a blocking object.
 
     `keep_clear` (S, 3) are robot poses of the planned push that must become free, carrying
-    the object `carried` (index) at the bumper.  The result's push must itself be
+    the object `carried` (index) on its face `carried_face` at the bumper.  The result's push must itself be
     collision-free and leave the blocker clear of every other object and of `keep_clear`.
     Deterministic; respects `deadline`.
     """
@@ -43,6 +43,7 @@ class ObstacleClearing(ABC):
         blocker: int,
         keep_clear: np.ndarray,
         carried: int,
+        carried_face: int,
         deadline: float,
     ) -> ClearingResult:
         """Relocation for `blocker`, or a failure."""

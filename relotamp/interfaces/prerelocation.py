@@ -47,10 +47,15 @@ class PrerelocationResult:
     cost: float = float("inf")
     reason: str = ""
     stats: dict[str, Any] = field(default_factory=dict)
+    #: next-best prerelocations, tried in order when the robot cannot change faces at this one
+    alternatives: tuple[PrerelocationResult, ...] = ()
 
 
 class PrerelocationOptimizer(ABC):
     """Finds o_pre minimising L(P1) + L(P2) (paper eqs. 1-5), or reports why it cannot.
+
+    The transit between the two contacts is planned by the caller, which falls back to
+    `alternatives` when it fails.
 
     Contract: returns within `deadline` (a `time.monotonic()` value); deterministic given
     the context's seed; never returns an unchecked pose: every success has been accepted by

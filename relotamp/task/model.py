@@ -177,6 +177,10 @@ class PlannerSettings(_Model):
     """Which method to run and with what budget; `options` go to named components."""
 
     method: str = Field("relopush-b", min_length=1)
+    components: dict[str, str] = Field(
+        default_factory=dict,
+        description="override the method's components: keys primitive, transit_planner, clearing, optimizer, sequencer",
+    )
     budget: float = Field(60.0, gt=0, description="wall-clock budget (s)")
     seed: int = Field(0, ge=0)
     options: dict[str, dict[str, Any]] = Field(

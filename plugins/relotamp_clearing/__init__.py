@@ -1,0 +1,1 @@
+"""Built-in obstacle clearing: straight-line pushes along a contact normal."""

@@ -1,0 +1,1 @@
+"""Built-in method presets: named, versioned combinations of components and parameters."""

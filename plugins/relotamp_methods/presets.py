@@ -1,0 +1,23 @@
+"""The paper's methods as presets.  A preset only names components and their options; the
+task file (`planner.options`) and the CLI can override any part."""
+
+from __future__ import annotations
+
+from relotamp.planner.presets import MethodPreset
+
+COMMON = {"primitive": "dubins", "transit_planner": "hybrid-astar", "clearing": "straight-line"}
+
+PRESETS = [
+    MethodPreset(
+        name="plrs-push", version=1, sequencer="plrs", optimizer=None, **COMMON,
+        description="plRS-Push baseline: random object orders, direct pushes, blockers to buffer poses",
+    ),
+    MethodPreset(
+        name="relopush", version=1, sequencer="greedy", optimizer="sampled-nearest", **COMMON,
+        description="ReloPush: greedy by push cost, nearest sampled prerelocation, fail on the first dead end",
+    ),
+    MethodPreset(
+        name="relopush-b", version=1, sequencer="dfs", optimizer="sampled-best", **COMMON,
+        description="ReloPush-B: depth-first search with backtracking, lowest-cost sampled prerelocation",
+    ),
+]

@@ -1,0 +1,1 @@
+"""Built-in sequencers: greedy (ReloPush), depth-first with backtracking, plRS-Push."""

@@ -1,0 +1,102 @@
+"""`verify` and `export`: checking a plan file against its task, and exporting its trajectory."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import typer
+
+from relotamp.cli.common import out, reports_errors, write_new_file
+from relotamp.errors import InputError
+
+
+def _positive(name: str, value: float, allow_zero: bool = False) -> float:
+    if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
+        need = "non-negative" if allow_zero else "positive"
+        raise InputError(f"{name} must be a finite {need} number, got {value:g}")
+    return value
+
+
+def _action_label(plan, index: int | None) -> str:
+    if index is None or not 0 <= index < len(plan.actions):
+        return ""
+    action = plan.actions[index]
+    return f" ({action.kind}{' ' + action.object if action.object else ''})"
+
+
+@reports_errors
+def verify(
+    task: str = typer.Argument(
+        ..., help="task file (YAML/JSON), or FILE.txt#N for entry N of a ReloPush file"
+    ),
+    plan: Path = typer.Argument(..., help="plan file (JSON)"),
+    position_tol: float = typer.Option(0.01, "--position-tol", help="goal position tolerance (m)"),
+    heading_tol: float = typer.Option(
+        0.02, "--heading-tol", help="goal heading tolerance (rad), modulo the object's symmetry"
+    ),
+    spacing: float = typer.Option(
+        0.01, "--spacing", help="largest travel between checked samples (m)"
+    ),
+) -> None:
+    """Check a plan against its task, independently of the planner.
+
+    Prints every violation with its action index and place; exit 0 if the plan is valid,
+    1 if not, 2 if a file cannot be read.
+    """
+    from relotamp.plan.io import load_plan
+    from relotamp.plan.verifier import verify_plan
+    from relotamp.task.loader import load_task
+
+    _positive("--position-tol", position_tol, allow_zero=True)
+    _positive("--heading-tol", heading_tol, allow_zero=True)
+    _positive("--spacing", spacing)
+    the_task = load_task(task)
+    the_plan = load_plan(plan)
+    report = verify_plan(the_task, the_plan, position_tol, heading_tol, spacing)
+    if report.ok:
+        out.print(f"{plan}: {report.summary()}", markup=False, highlight=False, soft_wrap=True)
+        return
+    for v in report.violations:
+        where = v.place().replace(
+            f"action {v.action}", f"action {v.action}{_action_label(the_plan, v.action)}", 1
+        )
+        more = f" ({v.count} consecutive {v.unit})" if v.count > 1 else ""
+        out.print(
+            f"{where}: {v.rule}: {v.message}{more}", markup=False, highlight=False, soft_wrap=True
+        )
+    out.print(f"{plan}: {report.summary()}", markup=False, highlight=False, soft_wrap=True)
+    raise typer.Exit(1)
+
+
+@reports_errors
+def export(
+    plan: Path = typer.Argument(..., help="plan file (JSON)"),
+    trajectory: Path | None = typer.Option(
+        None,
+        "--trajectory",
+        "-t",
+        help="write the rear-axle trajectory as CSV: s,x,y,theta,gear,pushing",
+    ),
+    spacing: float = typer.Option(0.01, "--spacing", help="largest travel between rows (m)"),
+    force: bool = typer.Option(False, "--force", help="overwrite an existing output file"),
+) -> None:
+    """Export a plan's robot trajectory (sampled every <= 1 cm of travel by default)."""
+    from relotamp.plan.io import load_plan
+    from relotamp.plan.trajectory import sample_plan
+
+    if trajectory is None:
+        raise InputError("nothing to export; give --trajectory FILE.csv")
+    _positive("--spacing", spacing)
+    if trajectory.exists() and not force:  # fail before the work
+        raise InputError(f"{trajectory} exists; pass --force to overwrite it")
+    try:
+        samples = sample_plan(load_plan(plan), spacing)
+    except ValueError as exc:  # e.g. a corrupt piece length too long to sample
+        raise InputError(f"{plan}: {exc}") from None
+    write_new_file(trajectory, samples.to_csv(), force)
+    out.print(
+        f"wrote {len(samples)} rows ({samples.length:.3f} m of travel) to {trajectory}",
+        markup=False,
+        highlight=False,
+    )

@@ -1,0 +1,270 @@
+"""Sampling a plan into the robot's rear-axle trajectory, shared by verifier, viewer,
+simulator and the CSV export.
+
+`sample_plan` re-integrates every segment from its own parameters (start pose and
+constant-curvature pieces, `relotamp.interfaces.segments`), so it never trusts a planner's
+cached poses.  Samples lie at most `spacing` metres of travel apart, and every piece's first
+and last pose is a sample, so joins, cusps and the final pose are never skipped.
+
+Row conventions
+* `s` is the cumulative travelled length from the plan's start (a jump between segments,
+  which the verifier reports, adds nothing to it).
+* `gear` of a sample is the gear of the motion that reaches it; a segment's first sample
+  takes the gear of its first moving piece.  At a cusp (gear change) the pose appears twice,
+  once per gear, with the same `s`.
+* `pushing` is the pushed object's name on samples of push-kind actions, '' otherwise.
+* `theta` is wrapped to (-pi, pi].
+
+With `merge_joins=True` (the default, for export and display) a segment's first sample is
+dropped when it repeats the previous row exactly (same pose, gear and `pushing`), so a
+continuous join appears once.  The verifier uses `merge_joins=False` so that every action
+and segment keeps both of its end samples.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from relotamp.geometry.se2 import FloatArray, wrap_angle
+from relotamp.interfaces.segments import integrate_pieces
+from relotamp.plan.model import PUSH_KINDS, Plan
+
+CSV_HEADER = ("s", "x", "y", "theta", "gear", "pushing")
+
+MAX_SAMPLES = 20_000_000
+"""Refuse to sample more rows than this (a corrupt plan with a huge length)."""
+
+_JOIN_TOL = 1e-9  # poses closer than this (m, rad) at a join count as the same row
+
+
+@dataclass(frozen=True, eq=False)
+class PlanSamples:
+    """The sampled trajectory: N rows, as parallel numpy arrays.
+
+    `action`, `segment` and `piece` index the plan (`piece` is -1 on a segment's start
+    sample and on the duplicate row of a cusp it is the piece after the cusp).  Rows are
+    ordered by action, so `action_slice(i)` is a contiguous slice.
+    """
+
+    s: FloatArray  # (N,) cumulative travel from the plan start (m)
+    pose: FloatArray  # (N, 3) rear-axle x, y (m), theta (rad, wrapped)
+    gear: np.ndarray  # (N,) int8, +1 / -1
+    action: np.ndarray  # (N,) intp
+    segment: np.ndarray  # (N,) intp, index within the action
+    piece: np.ndarray  # (N,) intp, index within the segment (-1: segment start)
+    s_action: FloatArray  # (N,) travel since the start of the action (m)
+    pushing: np.ndarray  # (N,) str (object dtype): pushed object's name or ''
+    spacing: float
+    n_actions: int
+
+    def __len__(self) -> int:
+        return int(self.s.shape[0])
+
+    @property
+    def x(self) -> FloatArray:
+        return self.pose[:, 0]
+
+    @property
+    def y(self) -> FloatArray:
+        return self.pose[:, 1]
+
+    @property
+    def theta(self) -> FloatArray:
+        return self.pose[:, 2]
+
+    @property
+    def length(self) -> float:
+        """Total travelled length (m)."""
+        return float(self.s[-1]) if len(self) else 0.0
+
+    def action_slice(self, index: int) -> slice:
+        """The rows of action `index` (empty for an action without segments)."""
+        lo, hi = np.searchsorted(self.action, [index, index + 1], side="left")
+        return slice(int(lo), int(hi))
+
+    def rows(self):
+        """(s, x, y, theta, gear, pushing) tuples of Python scalars."""
+        for i in range(len(self)):
+            yield (
+                float(self.s[i]),
+                float(self.pose[i, 0]),
+                float(self.pose[i, 1]),
+                float(self.pose[i, 2]),
+                int(self.gear[i]),
+                str(self.pushing[i]),
+            )
+
+    def to_csv(self) -> str:
+        """CSV text with header `s,x,y,theta,gear,pushing` (m, rad; 1e-9 resolution)."""
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(CSV_HEADER)
+        for s, x, y, th, gear, name in self.rows():
+            writer.writerow((f"{s:.9f}", f"{x:.9f}", f"{y:.9f}", f"{th:.9f}", gear, name))
+        return buf.getvalue()
+
+
+def _check_spacing(spacing: float) -> float:
+    spacing = float(spacing)
+    if not (spacing > 0 and math.isfinite(spacing)):
+        raise ValueError(f"spacing must be a positive number of metres, got {spacing}")
+    return spacing
+
+
+def check_plan_numbers(plan: Plan) -> list[tuple[int, int, int, str]]:
+    """(action, segment, piece, what) for every non-finite curvature or length.
+
+    Pose fields are finite by the model; piece numbers are not range-checked there, and a
+    plan built in memory may hold inf/NaN that no path can be sampled from.
+    """
+    bad = []
+    for ai, action in enumerate(plan.actions):
+        for si, seg in enumerate(action.segments):
+            for pi, piece in enumerate(seg.pieces):
+                if not math.isfinite(piece.curvature):
+                    bad.append((ai, si, pi, f"curvature {piece.curvature}"))
+                if not (math.isfinite(piece.length) and piece.length >= 0):
+                    bad.append((ai, si, pi, f"length {piece.length}"))
+    return bad
+
+
+def sample_plan(plan: Plan, spacing: float = 0.01, *, merge_joins: bool = True) -> PlanSamples:
+    """Sample every segment of `plan` at most `spacing` m of travel apart (see module doc).
+
+    Raises ValueError for a non-positive spacing, non-finite piece numbers, or a plan that
+    would need more than `MAX_SAMPLES` rows.
+    """
+    spacing = _check_spacing(spacing)
+    bad = check_plan_numbers(plan)
+    if bad:
+        a, s, p, what = bad[0]
+        raise ValueError(f"action {a}, segment {s}, piece {p}: {what} is not a finite number")
+    steps = [
+        math.ceil(pc.length / spacing - 1e-12) if pc.length > 0 else 0
+        for act in plan.actions
+        for seg in act.segments
+        for pc in seg.pieces
+    ]
+    if sum(steps) + 2 * len(steps) > MAX_SAMPLES:
+        raise ValueError(
+            f"the plan would need more than {MAX_SAMPLES} samples at {spacing} m spacing; "
+            "is a piece length corrupt?"
+        )
+
+    poses: list[np.ndarray] = []
+    s_list: list[np.ndarray] = []
+    sa_list: list[np.ndarray] = []
+    gear_list: list[np.ndarray] = []
+    piece_list: list[np.ndarray] = []
+    meta: list[tuple[int, int, int, str]] = []  # (action, segment, n_rows, pushing) per block
+
+    s_total = 0.0
+    for ai, action in enumerate(plan.actions):
+        name = (action.object or "") if action.kind in PUSH_KINDS else ""
+        s_act = 0.0
+        for si, seg in enumerate(action.segments):
+            moving = [pc for pc in seg.pieces if pc.length > 0]
+            gear = moving[0].gear if moving else 1
+            pose = np.array(seg.start.as_tuple(), dtype=float)
+            blocks_p = [pose[None, :]]
+            blocks_s = [np.array([0.0])]
+            blocks_g = [np.array([gear], dtype=np.int8)]
+            blocks_i = [np.array([-1], dtype=np.intp)]
+            s_seg = 0.0
+            for pi, pc in enumerate(seg.pieces):
+                if pc.length <= 0:
+                    continue
+                if pc.gear != gear:  # cusp: the same pose once more, in the new gear
+                    gear = pc.gear
+                    blocks_p.append(pose[None, :])
+                    blocks_s.append(np.array([s_seg]))
+                    blocks_g.append(np.array([gear], dtype=np.int8))
+                    blocks_i.append(np.array([pi], dtype=np.intp))
+                n = max(1, math.ceil(pc.length / spacing - 1e-12))
+                t = np.linspace(0.0, pc.length, n + 1)[1:]
+                pts = integrate_pieces(pose[None, :], np.full(n, pc.curvature), pc.gear * t)
+                pose = pts[-1]
+                blocks_p.append(pts)
+                blocks_s.append(s_seg + t)
+                blocks_g.append(np.full(n, gear, dtype=np.int8))
+                blocks_i.append(np.full(n, pi, dtype=np.intp))
+                s_seg += pc.length
+            seg_s = np.concatenate(blocks_s)
+            poses.append(np.concatenate(blocks_p))
+            s_list.append(s_total + seg_s)
+            sa_list.append(s_act + seg_s)
+            gear_list.append(np.concatenate(blocks_g))
+            piece_list.append(np.concatenate(blocks_i))
+            meta.append((ai, si, int(seg_s.shape[0]), name))
+            s_total += s_seg
+            s_act += s_seg
+
+    if poses:
+        pose_arr = np.concatenate(poses)
+        pose_arr[:, 2] = wrap_angle(pose_arr[:, 2])
+        s_arr = np.concatenate(s_list)
+        sa_arr = np.concatenate(sa_list)
+        gear_arr = np.concatenate(gear_list)
+        piece_arr = np.concatenate(piece_list)
+        action_arr = np.concatenate([np.full(n, a, dtype=np.intp) for a, _, n, _ in meta])
+        segment_arr = np.concatenate([np.full(n, s, dtype=np.intp) for _, s, n, _ in meta])
+        pushing_arr = np.concatenate([np.full(n, p, dtype=object) for _, _, n, p in meta])
+    else:  # no segments: the robot stays at its start (one row, action -1)
+        pose_arr = np.array([plan.robot_start.as_tuple()], dtype=float)
+        pose_arr[:, 2] = wrap_angle(pose_arr[:, 2])
+        s_arr, sa_arr = np.zeros(1), np.zeros(1)
+        gear_arr = np.ones(1, dtype=np.int8)
+        piece_arr = action_arr = segment_arr = np.full(1, -1, dtype=np.intp)
+        pushing_arr = np.array([""], dtype=object)
+
+    samples = PlanSamples(
+        s=s_arr,
+        pose=pose_arr,
+        gear=gear_arr,
+        action=action_arr,
+        segment=segment_arr,
+        piece=piece_arr,
+        s_action=sa_arr,
+        pushing=pushing_arr,
+        spacing=spacing,
+        n_actions=len(plan.actions),
+    )
+    if merge_joins and len(samples) > 1:
+        samples = _merge_joins(samples)
+    return samples
+
+
+def _merge_joins(samples: PlanSamples) -> PlanSamples:
+    """Drop segment-start rows that repeat the previous row (pose, gear and pushing)."""
+    P = samples.pose
+    d_xy = np.abs(np.diff(P[:, :2], axis=0)).max(axis=1)
+    d_th = np.abs(wrap_angle(np.diff(P[:, 2])))
+    same = (d_xy <= _JOIN_TOL) & (d_th <= _JOIN_TOL)
+    same &= samples.gear[1:] == samples.gear[:-1]
+    same &= samples.pushing[1:] == samples.pushing[:-1]
+    same &= samples.piece[1:] == -1  # only at segment starts
+    keep = np.concatenate([[True], ~same])
+    if keep.all():
+        return samples
+    return PlanSamples(
+        s=samples.s[keep],
+        pose=P[keep],
+        gear=samples.gear[keep],
+        action=samples.action[keep],
+        segment=samples.segment[keep],
+        piece=samples.piece[keep],
+        s_action=samples.s_action[keep],
+        pushing=samples.pushing[keep],
+        spacing=samples.spacing,
+        n_actions=samples.n_actions,
+    )
+
+
+def trajectory_csv(plan: Plan, spacing: float = 0.01) -> str:
+    """The CSV export of `relotamp export PLAN --trajectory FILE` (header `CSV_HEADER`)."""
+    return sample_plan(plan, spacing).to_csv()

@@ -1,0 +1,193 @@
+"""Everything a sequencer needs to ask geometric and planning questions about one task.
+
+Built once per planning run from the task and the chosen components; sequencers, the
+PT-graph, optimisers and clearing strategies all go through it, so that collision rules,
+spacing and statistics are defined in one place.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from relotamp.geometry import ConvexPolygon, RobotFootprint, angle_distance
+from relotamp.interfaces import MotionPrimitive, PathPiece, TransitPlanner, TransitQuery, TransitResult, sample_pieces
+from relotamp.planner.collision import path_blockers
+from relotamp.planner.state import WorldState
+from relotamp.task.model import Task
+
+#: sample spacing of the final checks; equal to the verifier's so both see the same poses
+CHECK_SPACING = 0.01
+
+
+@dataclass
+class Stats:
+    """Search statistics reported in the plan's metadata."""
+
+    graph_builds: int = 0
+    edges_evaluated: int = 0
+    edges_reused: int = 0
+    dfs_nodes: int = 0
+    backtracks: int = 0
+    transit_queries: int = 0
+    transit_failures: int = 0
+    optimizer_calls: int = 0
+    graph_time: float = 0.0
+    transit_time: float = 0.0
+    optimizer_time: float = 0.0
+
+
+@dataclass
+class PlanningContext:
+    """The task in the planner's terms, the components, the budget and the statistics."""
+
+    task: Task
+    primitive: MotionPrimitive
+    transit_planner: TransitPlanner
+    clearing: Any
+    prerelocation: Any
+    deadline: float
+    seed: int = 0
+    params: dict[str, Any] = field(default_factory=dict)
+    graph_spacing: float = 0.02
+    margin: float = 0.0
+    stats: Stats = field(default_factory=Stats)
+    optimizer_records: list[dict[str, Any]] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        t = self.task
+        self.names = [o.name for o in t.objects]
+        self.polygons: list[ConvexPolygon] = [o.shape.polygon() for o in t.objects]
+        self.footprint = RobotFootprint(rear=t.robot.rear, front=t.robot.front, width=t.robot.width)
+        self.robot_vertices = self.footprint.polygon.vertices
+        self.bounds = t.workspace.bounds
+        self.resolution = t.workspace.resolution
+        self.rho_push = t.robot.rho_push
+        self.rho_transit = t.robot.rho_transit
+        assignment = t.resolved_assignment()
+        self.goal_poses = np.array([t.goal(assignment[n]).pose.as_tuple() for n in self.names])
+        self.goal_specs = [t.goal(assignment[n]) for n in self.names]
+        self.start_state = WorldState(
+            np.array([o.pose.as_tuple() for o in t.objects]), np.array(t.robot.start.as_tuple()), tuple(False for _ in self.names)
+        )
+        kmax = max(len(p.vertices) for p in self.polygons)
+        self._kmax = kmax
+        # bounding radius of each object about its vertex mean (the collision broad phase)
+        self.radii = np.array([np.sqrt(((p.vertices - p.vertices.mean(0)) ** 2).sum(-1)).max() for p in self.polygons])
+        self._vertex_memo: dict[bytes, np.ndarray] = {}
+
+    # --- time -------------------------------------------------------------------------
+    def time_left(self) -> float:
+        return self.deadline - time.monotonic()
+
+    def expired(self) -> bool:
+        return time.monotonic() >= self.deadline
+
+    # --- objects ------------------------------------------------------------------------
+    def vertices_at(self, index: int, pose: np.ndarray) -> np.ndarray:
+        """World vertices (Kmax, 2) of object `index` at `pose`, padded to a common count."""
+        v = self.polygons[index].at(pose)
+        if len(v) < self._kmax:
+            v = np.concatenate([v, np.repeat(v[-1:], self._kmax - len(v), axis=0)])
+        return v
+
+    def obstacle_vertices(self, state: WorldState) -> np.ndarray:
+        """(m, Kmax, 2) world vertices of every object in `state` (memoised per state)."""
+        key = state.poses.tobytes()
+        cached = self._vertex_memo.get(key)
+        if cached is None:
+            cached = np.stack([self.vertices_at(i, state.poses[i]) for i in range(len(self.names))])
+            if len(self._vertex_memo) > 256:
+                self._vertex_memo.clear()
+            self._vertex_memo[key] = cached
+        return cached
+
+    def X_RO(self, obj: int, face: int) -> np.ndarray:
+        return self.footprint.object_offset_in_robot(self.polygons[obj], face)
+
+    def pushing_poses(self, obj: int, pose: np.ndarray) -> np.ndarray:
+        """(K, 3) pushing poses of every face of object `obj` at `pose`."""
+        return self.footprint.all_pushing_poses(pose, self.polygons[obj])
+
+    def carried_pose(self, X_WR: np.ndarray, obj: int, face: int) -> np.ndarray:
+        return self.footprint.carried_object_pose(X_WR, self.polygons[obj], face)
+
+    def at_goal(self, obj: int, pose: np.ndarray, pos_tol: float = 1e-6, ang_tol: float = 1e-6) -> bool:
+        """Is `pose` the object's goal, modulo its accepted orientations?"""
+        goal = self.goal_poses[obj]
+        if np.hypot(*(pose[:2] - goal[:2])) > pos_tol:
+            return False
+        spec = self.goal_specs[obj]
+        if spec.orientations:
+            return any(angle_distance(pose[2], a) <= ang_tol for a in spec.orientations)
+        return bool(angle_distance(pose[2], goal[2], self.polygons[obj].symmetry_period) <= ang_tol)
+
+    def goal_face_pairs(self, obj: int) -> list[tuple[int, int]]:
+        """(start face k, goal pushing face l) pairs that leave the object at its goal."""
+        goal_poses = self.pushing_poses(obj, self.goal_poses[obj])
+        pairs = []
+        for k in range(self.polygons[obj].num_faces):
+            for l_face, X_WR in enumerate(goal_poses):
+                if self.at_goal(obj, self.carried_pose(X_WR, obj, k)):
+                    pairs.append((k, l_face))
+        return pairs
+
+    # --- collision ------------------------------------------------------------------------
+    def sweep(
+        self, samples: np.ndarray, state: WorldState, carried: int | None, face: int | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """`(inside (E,), blocked (E, m))` for sampled robot paths (E, S, 3) in `state`.
+
+        The carried object's own column is always False."""
+        obstacles = self.obstacle_vertices(state)
+        cv = X_RO = None
+        if carried is not None:
+            cv = self.polygons[carried].vertices
+            X_RO = self.X_RO(carried, face)
+        inside, blocked = path_blockers(samples, self.robot_vertices, cv, X_RO, obstacles, self.radii, self.bounds, self.margin)
+        if carried is not None:
+            blocked[:, carried] = False
+        return inside, blocked
+
+    def pieces_free(
+        self, start: np.ndarray, pieces: list[PathPiece], state: WorldState, carried: int | None, face: int | None,
+        ignore: tuple[int, ...] = (),
+    ) -> tuple[bool, str]:
+        """Exact final check of one path at the verifier's spacing: (ok, reason)."""
+        samples, _ = sample_pieces(start, pieces, CHECK_SPACING)
+        inside, blocked = self.sweep(samples[None], state, carried, face)
+        blocked = blocked[0].copy()
+        blocked[list(ignore)] = False
+        if not inside[0]:
+            return False, "leaves the workspace"
+        if blocked.any():
+            return False, "hits " + ", ".join(self.names[i] for i in np.nonzero(blocked)[0])
+        return True, ""
+
+    def robot_free_fn(self, state: WorldState):
+        """collision_free(poses (N, 3)) for transit: footprint inside and touching no object."""
+        obstacles = self.obstacle_vertices(state)
+
+        def collision_free(poses: np.ndarray) -> np.ndarray:
+            poses = np.asarray(poses, dtype=float).reshape(-1, 1, 3)
+            inside, blocked = path_blockers(poses, self.robot_vertices, None, None, obstacles, self.radii, self.bounds, self.margin)
+            return inside & ~blocked.any(axis=1)
+
+        return collision_free
+
+    # --- transit ----------------------------------------------------------------------------
+    def transit(self, start: np.ndarray, goal: np.ndarray, state: WorldState) -> TransitResult:
+        """Plan a transit in `state`, counting it in the statistics."""
+        t0 = time.monotonic()
+        query = TransitQuery(
+            start=np.asarray(start, float), goal=np.asarray(goal, float), radius=self.rho_transit, bounds=self.bounds,
+            resolution=self.resolution, collision_free=self.robot_free_fn(state), obstacle_polygons=self.obstacle_vertices(state),
+        )
+        result = self.transit_planner.plan(query, deadline=self.deadline)
+        self.stats.transit_queries += 1
+        self.stats.transit_failures += not result.success
+        self.stats.transit_time += time.monotonic() - t0
+        return result

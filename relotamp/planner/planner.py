@@ -1,0 +1,116 @@
+"""Planning one task end to end: method resolution, components, search, plan, verification.
+
+A plan is reported as a success only when the independent verifier accepts it.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+from relotamp import __version__
+from relotamp.errors import InputError, UnknownComponentError
+from relotamp.plan.model import ComponentInfo, Plan, PlanMeta, SearchStats, compute_metrics, task_hash
+from relotamp.planner.actions import pose2
+from relotamp.planner.context import PlanningContext
+from relotamp.planner.presets import KINDS, SLOT_KIND, MethodPreset
+from relotamp.planner.search import SearchOutcome
+from relotamp.registry import Registry
+from relotamp.task.model import Task
+
+
+@dataclass
+class PlanResult:
+    """The outcome of planning: a verified plan, or why there is none."""
+
+    success: bool
+    plan: Plan | None
+    outcome: SearchOutcome
+    verification: Any | None
+    preset: MethodPreset
+    context: PlanningContext
+
+    @property
+    def message(self) -> str:
+        if self.success:
+            return "verified plan found"
+        if self.plan is not None and self.verification is not None and not self.verification.ok:
+            return "the planner returned a plan that the verifier rejects (a planner bug; please report it)"
+        return self.outcome.reason
+
+
+def resolve_preset(registry: Registry, task: Task, method: str | None = None,
+                   components: dict[str, str | None] | None = None,
+                   options: dict[str, dict[str, Any]] | None = None) -> MethodPreset:
+    """The method preset with the task file's and then the caller's overrides applied."""
+    name = method or task.planner.method
+    preset = registry.create("method", name)
+    bad = [k for k in list(task.planner.components) + list(components or {}) if k not in KINDS]
+    if bad:
+        raise InputError(f"unknown component slot(s) {', '.join(bad)}; slots are {', '.join(KINDS)}")
+    preset = preset.with_overrides(dict(task.planner.components), task.planner.options)
+    return preset.with_overrides(components or {}, options or {})
+
+
+def _instantiate(registry: Registry, slot: str, name: str | None, preset: MethodPreset):
+    if name is None:
+        return None, None
+    kind = SLOT_KIND[slot]
+    entry = registry.get(kind, name)
+    opts = preset.options.get(name, {})
+    try:
+        component = entry.create(**opts)
+    except TypeError as exc:
+        raise InputError(f"{kind.replace('_', ' ')} '{name}' rejected its options {opts}: {exc}") from None
+    except ValueError as exc:
+        raise InputError(f"{kind.replace('_', ' ')} '{name}': {exc}") from None
+    return component, entry
+
+
+def plan_task(task: Task, registry: Registry | None = None, method: str | None = None, budget: float | None = None,
+              seed: int | None = None, components: dict[str, str | None] | None = None,
+              options: dict[str, dict[str, Any]] | None = None, verify: bool = True) -> PlanResult:
+    """Plan `task`; raises `InputError` for bad method/component names or options."""
+    if registry is None:
+        from relotamp.plugin_manager import default_registry
+
+        registry = default_registry()
+    try:
+        preset = resolve_preset(registry, task, method, components, options)
+        built = {slot: _instantiate(registry, slot, getattr(preset, slot), preset) for slot in KINDS}
+    except UnknownComponentError as exc:
+        raise InputError(str(exc)) from None
+    budget = task.planner.budget if budget is None else budget
+    if budget <= 0:
+        raise InputError(f"the budget must be positive, got {budget}")
+    seed = task.planner.seed if seed is None else seed
+    wall0, cpu0 = time.monotonic(), time.process_time()
+    ctx = PlanningContext(
+        task=task, primitive=built["primitive"][0], transit_planner=built["transit_planner"][0],
+        clearing=built["clearing"][0], prerelocation=built["optimizer"][0], deadline=wall0 + budget, seed=seed,
+        params={"primitive_name": preset.primitive, "transit_planner_name": preset.transit_planner},
+    )
+    outcome = built["sequencer"][0].run(ctx)
+    wall, cpu = time.monotonic() - wall0, time.process_time() - cpu0
+    if not outcome.success:
+        return PlanResult(False, None, outcome, None, preset, ctx)
+    s = ctx.stats
+    search = SearchStats(graph_builds=s.graph_builds, edges_evaluated=s.edges_evaluated, edges_reused=s.edges_reused,
+                         dfs_nodes=s.dfs_nodes, backtracks=s.backtracks, transit_queries=s.transit_queries,
+                         transit_failures=s.transit_failures, optimizer_calls=s.optimizer_calls)
+    meta = PlanMeta(
+        task_hash=task_hash(task), task_name=task.name, method=preset.id,
+        components={slot: ComponentInfo(name=entry.name, version=entry.version) for slot, (_, entry) in built.items() if entry},
+        parameters={k: v for k, v in preset.options.items()}, seed=seed, wall_time=wall, cpu_time=cpu,
+        relotamp_version=__version__, optimizer_records=ctx.optimizer_records,
+    )
+    plan = Plan(robot_start=pose2(ctx.start_state.robot), actions=outcome.actions,
+                metrics=compute_metrics(outcome.actions, search), meta=meta)
+    report = None
+    if verify:
+        from relotamp.plan.verifier import verify_plan
+
+        report = verify_plan(task, plan)
+    ok = report is None or report.ok
+    return PlanResult(ok, plan, outcome, report, preset, ctx)

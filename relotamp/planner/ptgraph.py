@@ -1,0 +1,205 @@
+"""The push-traversability graph (paper §IV-B) with batched, incremental edge evaluation.
+
+Vertices are the pushing poses of every face of every unarranged object at its current
+pose (V^s) and at its goal (V^g).  An edge from a V^s vertex of object a to a vertex of
+object c is a Dubins push at rho_p with a at the bumper; it is feasible when the robot and
+the carried object stay inside the workspace and hit no object other than a and c.  A path
+j -> b -> goal_j means that b blocks j's way and must be cleared first.
+
+Edges are cached by their end poses and carried face: when one object moves, only edges
+with an end at that object are new, and the other cached edges are re-checked against the
+moved object alone.
+"""
+
+from __future__ import annotations
+
+import heapq
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from relotamp.planner.context import PlanningContext
+from relotamp.planner.push_paths import evaluate_pushes, resweep_against
+from relotamp.planner.state import WorldState
+
+
+@dataclass(frozen=True)
+class Vertex:
+    obj: int
+    at_goal: bool
+    face: int
+
+
+@dataclass(frozen=True)
+class GraphPath:
+    """A push route for `obj` from start face to goal face through the graph."""
+
+    obj: int
+    start_face: int
+    goal_face: int
+    cost: float
+    legs: tuple[tuple[np.ndarray, int, np.ndarray], ...]  # (start pose, word, segments)
+    blockers: tuple[int, ...]  # objects whose vertices the route passes (to be cleared)
+
+
+@dataclass
+class _CachedEdge:
+    length: float
+    word: int
+    segs: np.ndarray
+    inside: bool
+    blocked: np.ndarray  # (m,) objects hit, for the obstacle poses below
+    obstacle_poses: np.ndarray  # (m, 3)
+
+
+@dataclass
+class EdgeCache:
+    """Edge evaluations shared by the graph builds of one planning run."""
+
+    entries: dict[bytes, _CachedEdge] = field(default_factory=dict)
+
+
+class PTGraph:
+    """The PT-graph of one world state."""
+
+    def __init__(self, ctx: PlanningContext, state: WorldState, cache: EdgeCache | None = None):
+        t0 = time.monotonic()
+        self.ctx = ctx
+        self.state = state
+        self.cache = cache if cache is not None else EdgeCache()
+        self.vertices: list[Vertex] = []
+        poses = []
+        for j in state.unarranged:
+            for at_goal, pose in ((False, state.poses[j]), (True, ctx.goal_poses[j])):
+                for f, X in enumerate(ctx.pushing_poses(j, pose)):
+                    self.vertices.append(Vertex(j, at_goal, f))
+                    poses.append(X)
+        self.poses = np.array(poses).reshape(-1, 3)
+        self._index = {v: i for i, v in enumerate(self.vertices)}
+        self._edges: dict[int, list[tuple[int, float, int, np.ndarray]]] = {}
+        self.n_evaluated = 0
+        self.n_rechecked = 0
+        self.n_reused = 0
+        self._build()
+        self.build_time = time.monotonic() - t0
+        ctx.stats.graph_builds += 1
+        ctx.stats.edges_evaluated += self.n_evaluated
+        ctx.stats.edges_reused += self.n_reused
+        ctx.stats.graph_time += self.build_time
+
+    def _build(self) -> None:
+        ctx, state = self.ctx, self.state
+        obj = np.array([v.obj for v in self.vertices], dtype=int)
+        goal = np.array([v.at_goal for v in self.vertices], dtype=bool)
+        face = np.array([v.face for v in self.vertices], dtype=int)
+        src, dst = np.nonzero(~goal[:, None] & ~((obj[:, None] == obj[None, :]) & ~goal[None, :]))
+        if src.size == 0:
+            return
+        rounded = np.round(self.poses, 9)
+        keys = [
+            rounded[s].tobytes() + rounded[d].tobytes() + bytes((int(face[s]), int(obj[s]) % 256))
+            for s, d in zip(src.tolist(), dst.tolist(), strict=True)
+        ]
+        entries = [self.cache.entries.get(k) for k in keys]
+        fresh = np.array([i for i, e in enumerate(entries) if e is None], dtype=int)
+        if fresh.size:
+            batch = evaluate_pushes(ctx, self.poses[src[fresh]], self.poses[dst[fresh]], state, obj[src[fresh]], face[src[fresh]])
+            self.n_evaluated += fresh.size
+            for n, i in enumerate(fresh.tolist()):
+                entry = _CachedEdge(float(batch.length[n]), int(batch.word[n]), batch.segments[n], bool(batch.inside[n]),
+                                    batch.blocked[n], state.poses)
+                entries[i] = entry
+                self.cache.entries[keys[i]] = entry
+        is_fresh = np.zeros(len(entries), dtype=bool)
+        is_fresh[fresh] = True
+        reused = np.nonzero(~is_fresh)[0]
+        self.n_reused += reused.size
+        self._update_moved(reused, entries, src, obj, face)
+        for i, (s, d) in enumerate(zip(src.tolist(), dst.tolist(), strict=True)):
+            e = entries[i]
+            if not e.inside or not np.isfinite(e.length):
+                continue
+            hits = e.blocked
+            if hits.any():
+                hits = hits.copy()
+                hits[obj[s]] = hits[obj[d]] = False
+                if hits.any():
+                    continue
+            self._edges.setdefault(s, []).append((d, e.length, e.word, e.segs))
+
+    def _update_moved(self, reused, entries, src, obj, face) -> None:
+        """Re-check cached edges against the objects that moved since they were computed."""
+        ctx, state = self.ctx, self.state
+        by_obstacle: dict[int, list[int]] = {}
+        for i in reused.tolist():
+            e = entries[i]
+            if not e.inside or not np.isfinite(e.length):
+                continue
+            moved = np.nonzero(np.abs(e.obstacle_poses - state.poses).max(axis=1) > 1e-12)[0]
+            for b in moved.tolist():
+                by_obstacle.setdefault(b, []).append(i)
+        for b, idx in by_obstacle.items():
+            idx_a = np.array(idx)
+            s = src[idx_a]
+            hit = resweep_against(
+                ctx, self.poses[s], np.array([entries[i].word for i in idx]), np.array([entries[i].segs for i in idx]),
+                state, obj[s], face[s], b,
+            )
+            self.n_rechecked += len(idx)
+            for i, h in zip(idx, hit.tolist(), strict=True):
+                blocked = entries[i].blocked.copy()
+                blocked[b] = h
+                entries[i].blocked = blocked
+        for i in reused.tolist():
+            entries[i].obstacle_poses = state.poses
+
+    # -----------------------------------------------------------------------------------
+    def vertex_index(self, obj: int, at_goal: bool, face: int) -> int:
+        return self._index[Vertex(obj, at_goal, face)]
+
+    def routes_from(self, obj: int, face: int) -> dict[int, GraphPath]:
+        """Dijkstra from v_obj^{s,face}: the cheapest route to each goal face of obj.
+
+        Routes may pass through other objects' start vertices (blockers), never through
+        goal vertices or the object's own other faces."""
+        src = self.vertex_index(obj, False, face)
+        dist = {src: 0.0}
+        prev: dict[int, tuple[int, int, np.ndarray]] = {}
+        heap = [(0.0, src)]
+        done = set()
+        while heap:
+            du, u = heapq.heappop(heap)
+            if u in done:
+                continue
+            done.add(u)
+            if self.vertices[u].at_goal:
+                continue
+            for v, w, word, segs in self._edges.get(u, ()):
+                vd = self.vertices[v]
+                if vd.obj == obj and not vd.at_goal or vd.at_goal and vd.obj != obj:
+                    continue
+                nd = du + w
+                if nd < dist.get(v, np.inf) - 1e-12:
+                    dist[v] = nd
+                    prev[v] = (u, word, segs)
+                    heapq.heappush(heap, (nd, v))
+        routes = {}
+        for l_face in range(self.ctx.polygons[obj].num_faces):
+            g = self.vertex_index(obj, True, l_face)
+            if g not in dist:
+                continue
+            legs, blockers, v = [], [], g
+            while v != src:
+                u, word, segs = prev[v]
+                legs.append((self.poses[u], word, segs))
+                if u != src:
+                    blockers.append(self.vertices[u].obj)
+                v = u
+            legs.reverse()
+            blockers.reverse()
+            routes[l_face] = GraphPath(obj, face, l_face, dist[g], tuple(legs), tuple(blockers))
+        return routes
+
+    def n_edges(self) -> int:
+        return sum(len(v) for v in self._edges.values())
