@@ -113,8 +113,9 @@ def load_plugins(
         pm.check_pending()
     except pluggy.PluginValidationError as exc:
         # a hookimpl whose name matches no hook spec, usually a typo
+        name = pm.get_name(exc.plugin) if getattr(exc, "plugin", None) is not None else "?"
         raise PluginError(
-            f"relotamp plugin '{exc.plugin_name if hasattr(exc, 'plugin_name') else '?'}' "
+            f"relotamp plugin '{name}' "
             f"implements an unknown hook: {exc}. Known hooks: {', '.join(hookspecs.KIND_HOOKS.values())}"
         ) from None
 

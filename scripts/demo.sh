@@ -8,4 +8,5 @@ if [ ! -x .venv/bin/python ]; then
 fi
 .venv/bin/python -m pip install --quiet --upgrade pip
 .venv/bin/python -m pip install --quiet -e .
-exec .venv/bin/relotamp validate examples/tasks/three_blocks.yaml
+.venv/bin/relotamp validate examples/tasks/three_blocks.yaml
+exec .venv/bin/relotamp plan examples/tasks/three_blocks.yaml -o out/plan.json --trajectory out/trajectory.csv --force

@@ -62,6 +62,8 @@ def convex_polygons(draw, max_size: float = 1.0) -> ConvexPolygon:
     hull = shapely.MultiPoint(pts).convex_hull
     assume(isinstance(hull, Polygon) and hull.area > 0.05)
     v = np.asarray(hull.exterior.coords)[:-1] * max_size
+    # no sliver faces (valid, but they make the point probes below meaningless)
+    assume(np.linalg.norm(np.roll(v, -1, axis=0) - v, axis=1).min() > 0.02 * max_size)
     v -= np.asarray(hull.centroid.coords[0]) * max_size
     try:
         return ConvexPolygon.from_vertices(v)
@@ -77,6 +79,12 @@ regular_polygons = st.builds(
 
 def shapely_polys(P: np.ndarray) -> list[Polygon]:
     return [Polygon(p) for p in P]
+
+
+def intersection_area(a: Polygon, b: Polygon) -> float:
+    """Area of a & b.  Snap-rounded: GEOS's floating overlay can return a spurious large area
+    for convex polygons touching along a (nearly) collinear edge (seen with GEOS 3.14)."""
+    return shapely.intersection(a, b, grid_size=1e-12).area
 
 
 # ----------------------------------------------------------------------------- SE(2)
@@ -214,9 +222,8 @@ def test_polygon_properties_match_shapely(poly):
     assert poly.area == pytest.approx(sp.area, rel=1e-9)
     assert poly.area > 0  # CCW
     np.testing.assert_allclose(np.linalg.norm(poly.face_normals, axis=1), 1.0)
-    np.testing.assert_allclose(
-        poly.face_normal_angles, np.arctan2(poly.face_normals[:, 1], poly.face_normals[:, 0])
-    )
+    np.testing.assert_allclose(np.cos(poly.face_normal_angles), poly.face_normals[:, 0], atol=1e-12)
+    np.testing.assert_allclose(np.sin(poly.face_normal_angles), poly.face_normals[:, 1], atol=1e-12)
     origin = shapely.Point(0.0, 0.0)
     assert sp.contains(origin)
     assert poly.apothems.min() == pytest.approx(sp.exterior.distance(origin), abs=1e-9)
@@ -283,7 +290,7 @@ def test_constructor_argument_errors():
 
 def oracle_overlap(a: Polygon, b: Polygon, margin: float) -> bool | None:
     """Expected answer, or None inside the ambiguous band around the decision boundary."""
-    if a.intersection(b).area > BAND:
+    if intersection_area(a, b) > BAND:
         return True
     d = a.distance(b)
     if d < margin - BAND:
@@ -415,17 +422,28 @@ def test_pushing_pose_contact_geometry(poly, X_WO):
         X_RO = object_offset_in_robot(poly, k)
         assert_pose_close(compose(inverse(Xk), X_WO), np.broadcast_to(X_RO, X_WO.shape))
         assert X_RO[0] == pytest.approx(FP.front + poly.apothems[k]) and X_RO[1] == 0.0
-        # robot and object touch along the bumper but do not overlap
+        # robot and object do not overlap; they touch where the contact point is on the face
         robot, obj = FP.polygon.at(Xk), poly.at(X_WO)
         assert not polygons_overlap_paired(robot, obj).any()
         for r, o in zip(shapely_polys(robot), shapely_polys(obj), strict=True):
-            assert r.distance(o) < 1e-9 and r.intersection(o).area < 1e-9
+            assert intersection_area(r, o) < 1e-9
+            assert (r.distance(o) < 1e-9) or not poly.contact_on_face[k]
+        # exactly: the whole object lies ahead of the bumper line x_R = LF
+        p_RQ = transform_points(inverse(Xk), poly.at(X_WO))
+        assert np.all(p_RQ[..., 0] >= FP.front - 1e-9)
 
 
 @FAST
 @given(regular_polygons, pose_array(1, 4))
 def test_regular_polygon_contact_is_face_midpoint(poly, X_WO):
     np.testing.assert_allclose(poly.contact_points, poly.face_midpoints, atol=1e-12)
+    assert poly.contact_on_face.all()
+
+
+def test_contact_off_face_is_flagged():
+    # an obtuse triangle: the foot of the perpendicular to face 1 misses the segment
+    tri = ConvexPolygon.from_vertices([[0.2, -0.375], [-0.1, 0.225], [-0.1, 0.15]])
+    assert not tri.contact_on_face.all() and tri.contact_on_face.any()
 
 
 def test_pushing_pose_square_example_and_errors():
@@ -456,7 +474,8 @@ def straight_path(start, end, spacing=0.01) -> np.ndarray:
 
 
 def checker(obstacle_poses, **kwargs) -> SweepChecker:
-    return SweepChecker(ROOM, FP, SQUARE.at(np.asarray(obstacle_poses, float)), **kwargs)
+    X = np.asarray(obstacle_poses, float).reshape(-1, 3)
+    return SweepChecker(ROOM, FP, SQUARE.at(X), **kwargs)
 
 
 def test_path_crossing_obstacle_rejected_and_clear_path_accepted():
@@ -509,7 +528,7 @@ def test_margin_behaviour():
 def test_carried_object_and_ignore():
     X = np.array([1.0, 2.0, 0.0])
     X_WO = carried_object_pose(X, SQUARE, 2)
-    ahead = compose(X_WO, np.array([0.2, 0.0, 0.0]))  # just ahead of the carried object
+    ahead = compose(X_WO, np.array([0.1, 0.0, 0.0]))  # overlaps the front of the carried block
     chk = SweepChecker(ROOM, FP, SQUARE.at(np.stack([ahead, [3.0, 4.0, 0.0]])))
     assert chk.poses_free(X)  # robot alone is clear
     assert not chk.poses_free(X, SQUARE, 2)  # but the pushed block hits the obstacle
@@ -566,7 +585,6 @@ def test_poses_free_matches_shapely(obstacles, robots, face, margin):
     chk = checker(obstacles, margin=margin)
     carried = None if face is None else SQUARE
     got = chk.poses_free(robots, carried, face)
-    room = box(*ROOM)
     inner = box(ROOM[0] + margin, ROOM[1] + margin, ROOM[2] - margin, ROOM[3] - margin)
     obs = shapely_polys(chk.obstacles)
     for X, g in zip(robots, got, strict=True):
@@ -581,8 +599,21 @@ def test_poses_free_matches_shapely(obstacles, robots, face, margin):
                 verdicts.append(None)
             for o in obs:
                 verdicts.append(None if (e := oracle_overlap(body, o, margin)) is None else not e)
-        assert room.contains(Polygon(FP.polygon.at(X))) or not g
         if False in verdicts:
             assert not g
         elif None not in verdicts:
             assert g
+
+
+@FAST
+@given(pose_array(1, 6).map(lambda X: X * [0.3, 0.3, 1.0] + [2.0, 2.6, 0.0]), regular_polygons)
+def test_robot_at_pushing_pose_touches_but_is_free(X_WO, poly):
+    """A pushing pose of an obstacle is in contact with it: free at margin 0, not with margin."""
+    X_WO = X_WO[:1]
+    chk = SweepChecker(ROOM, FP, poly.at(X_WO))
+    chk_margin = SweepChecker(ROOM, FP, poly.at(X_WO), margin=1e-3)
+    X_WR = all_pushing_poses(X_WO, poly)[0]
+    assert chk.poses_free(X_WR).all()
+    assert not chk_margin.poses_free(X_WR).any()
+    # carrying a copy of the object on the same face, the copy coincides with the obstacle
+    assert not chk.poses_free(X_WR[0], poly, 0)

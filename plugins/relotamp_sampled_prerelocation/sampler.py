@@ -31,6 +31,8 @@ class AxisSampledPrerelocation(PrerelocationOptimizer):
         self.max_distance = max_distance
         self.step = step
         self.max_alternatives = max_alternatives
+        self._memo_key = None
+        self._memo = None
 
     def candidate_poses(self, ctx: PlanningContext, state: WorldState, obj: int) -> tuple[np.ndarray, np.ndarray]:
         """(C, 3) candidate object poses along the push axes and their distances (C,)."""
@@ -42,51 +44,63 @@ class AxisSampledPrerelocation(PrerelocationOptimizer):
         poses[..., :2] += dirs[:, None, :] * t[None, :, None]
         return poses.reshape(-1, 3), np.tile(t, len(dirs))
 
-    def solve(self, ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem, deadline: float) -> PrerelocationResult:
-        t0 = time.monotonic()
-        j, k = problem.obj, problem.start_face
-        poses, dist = self.candidate_poses(ctx, state, j)
-        # the object must fit at o_pre: inside the room and clear of every other object
-        verts = np.stack([ctx.vertices_at(j, p) for p in poses])
+    def _tables(self, ctx: PlanningContext, state: WorldState, obj: int):
+        """Every P1 (start face k -> o_pre) and P2 (face b at o_pre -> goal face l) push for
+        one object, computed once per world state and shared by its (k, l) problems."""
+        key = (id(ctx), state.key(), obj)
+        if self._memo_key == key:
+            return self._memo
         from relotamp.geometry import polygons_inside_rect, polygons_overlap
 
-        others = [i for i in range(len(ctx.names)) if i != j]
+        poses, dist = self.candidate_poses(ctx, state, obj)
+        verts = np.stack([ctx.vertices_at(obj, p) for p in poses])
+        others = [i for i in range(len(ctx.names)) if i != obj]
         fits = polygons_inside_rect(verts, ctx.bounds, ctx.margin)
         if others:
             fits &= ~polygons_overlap(verts, ctx.obstacle_vertices(state)[others], ctx.margin).any(axis=1)
         poses, dist = poses[fits], dist[fits]
-        K = ctx.polygons[j].num_faces
-        if len(poses) == 0:
-            return self._fail("no free pose along the push axes", t0)
-        # P1: start face k to arrival at o_pre on the same face
-        arrive = np.stack([ctx.pushing_poses(j, p)[k] for p in poses])
-        p1 = evaluate_pushes(ctx, np.repeat(problem.start_pose[None], len(poses), 0), arrive, state, np.full(len(poses), j), np.full(len(poses), k))
-        ok1 = p1.free()
-        # P2: every other departure face b whose push ends at the goal on goal face l
-        pairs = {(kk, ll) for kk, ll in ctx.goal_face_pairs(j)}
-        faces = [b for b in range(K) if b != k and (b, problem.goal_face) in pairs]
-        best = []
-        for b in faces:
-            sel = np.nonzero(ok1)[0]
-            if sel.size == 0:
-                break
-            depart = np.stack([ctx.pushing_poses(j, poses[i])[b] for i in sel])
+        C, K = len(poses), ctx.polygons[obj].num_faces
+        tables = None
+        if C:
+            at_pre = np.stack([ctx.pushing_poses(obj, p) for p in poses])  # (C, K, 3)
+            starts = ctx.pushing_poses(obj, state.poses[obj])  # (K, 3)
+            goals = ctx.pushing_poses(obj, ctx.goal_poses[obj])  # (K, 3)
+            kk = np.repeat(np.arange(K), C)
+            cc = np.tile(np.arange(C), K)
+            p1 = evaluate_pushes(ctx, starts[kk], at_pre[cc, kk], state, np.full(K * C, obj), kk)
+            bb, ll, c2 = (a.ravel() for a in np.meshgrid(np.arange(K), np.arange(K), np.arange(C), indexing="ij"))
             # P2 is swept with the object carried, so the object's own pose does not matter
-            p2 = evaluate_pushes(ctx, depart, np.repeat(problem.goal_pose[None], len(sel), 0), state, np.full(len(sel), j), np.full(len(sel), b))
-            free2 = p2.free()
-            for n, i in enumerate(sel.tolist()):
-                if free2[n]:
-                    best.append((float(p1.length[i] + p2.length[n]), float(dist[i]), b, i, n, p2))
+            p2 = evaluate_pushes(ctx, at_pre[c2, bb], goals[ll], state, np.full(len(bb), obj), bb)
+            tables = (poses, dist,
+                      p1.free().reshape(K, C), p1.length.reshape(K, C), p1.word.reshape(K, C), p1.segments.reshape(K, C, 3),
+                      p2.free().reshape(K, K, C), p2.length.reshape(K, K, C), p2.word.reshape(K, K, C), p2.segments.reshape(K, K, C, 3))
+        self._memo_key, self._memo = key, tables
+        return tables
+
+    def solve(self, ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem, deadline: float) -> PrerelocationResult:
+        t0 = time.monotonic()
+        j, k, g = problem.obj, problem.start_face, problem.goal_face
+        tables = self._tables(ctx, state, j)
+        if tables is None:
+            return self._fail("no free pose along the push axes", t0)
+        poses, dist, free1, len1, word1, seg1, free2, len2, word2, seg2 = tables
+        pairs = set(ctx.goal_face_pairs(j))
+        best = []
+        for b in range(ctx.polygons[j].num_faces):
+            if b == k or (b, g) not in pairs:
+                continue
+            ok = free1[k] & free2[b, g]
+            for i in np.nonzero(ok)[0].tolist():
+                best.append((float(len1[k, i] + len2[b, g, i]), float(dist[i]), b, i))
         if not best:
             return self._fail("no sampled prerelocation gives two feasible pushes", t0)
-        order = sorted(best, key=(lambda c: (c[1], c[0], c[2])) if self.rule == "nearest" else (lambda c: (c[0], c[1], c[2])))
+        rank = (lambda c: (c[1], c[0], c[2], c[3])) if self.rule == "nearest" else (lambda c: (c[0], c[1], c[2], c[3]))
+        order = sorted(best, key=rank)[: self.max_alternatives]
+        stats = {"optimizer": f"sampled-{self.rule}", "candidates": len(best), "cost": order[0][0], "wall_time": time.monotonic() - t0}
         results = [
-            PrerelocationResult(
-                True, o_pre=poses[i], departure_face=b, p1=(int(p1.word[i]), p1.segments[i]), p2=(int(p2.word[n]), p2.segments[n]),
-                cost=cost, stats={"optimizer": f"sampled-{self.rule}", "candidates": int(len(best)), "cost": cost,
-                                   "wall_time": time.monotonic() - t0},
-            )
-            for cost, _, b, i, n, p2 in order[: self.max_alternatives]
+            PrerelocationResult(True, o_pre=poses[i], departure_face=b, p1=(int(word1[k, i]), seg1[k, i]),
+                                p2=(int(word2[b, g, i]), seg2[b, g, i]), cost=cost, stats=stats)
+            for cost, _, b, i in order
         ]
         first = results[0]
         return PrerelocationResult(True, first.o_pre, first.departure_face, first.p1, first.p2, first.cost,

@@ -7,7 +7,7 @@ import warnings
 import typer
 
 from relotamp import __version__
-from relotamp.cli import plan_commands, plan_file_commands, plugin_commands, task_commands
+from relotamp.cli import bench_commands, plan_commands, plan_file_commands, plugin_commands, task_commands
 
 app = typer.Typer(
     name="relotamp",
@@ -22,7 +22,9 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
     """Warnings (e.g. a broken plugin) as one readable line, without source context."""
     from relotamp.cli.common import err
 
-    err.print(f"[yellow]warning:[/] {message}", highlight=False, soft_wrap=True)
+    from rich.markup import escape
+
+    err.print(f"[yellow]warning:[/] {escape(str(message))}", highlight=False, soft_wrap=True)
 
 
 def _version(value: bool) -> None:
@@ -47,3 +49,5 @@ app.command("plan")(plan_commands.plan)
 app.command("methods")(plan_commands.methods)
 app.command("verify")(plan_file_commands.verify)
 app.command("export")(plan_file_commands.export)
+app.command("bench-plan")(bench_commands.bench_plan)
+app.command("bench-primitives")(bench_commands.bench_primitives)

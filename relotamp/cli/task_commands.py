@@ -10,7 +10,9 @@ import typer
 from rich.table import Table
 
 from relotamp.cli.common import err, out, reports_errors, write_new_file
-from relotamp.errors import InputError, TaskFileError
+from rich.markup import escape
+
+from relotamp.errors import InputError, RelotampError, TaskFileError
 
 SCHEMA_FILES = {"task": "task.schema.json", "plan": "plan.schema.json"}
 
@@ -51,9 +53,9 @@ def validate(
     for source in files:
         try:
             task = load_task(source)
-        except (TaskFileError, InputError) as exc:
+        except RelotampError as exc:
             bad += 1
-            err.print(f"[bold red]invalid:[/] {exc}", highlight=False, soft_wrap=True)
+            err.print(f"[bold red]invalid:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
             continue
         if quiet:
             continue
@@ -158,6 +160,11 @@ def import_relopush(
     indices = range(count) if all_ else [index]
     if not all_ and not 0 <= index < count:
         raise InputError(f"{file}: entry {index} does not exist ({count} entries, 0 to {count - 1})")
+    targets = [output / f"{file.stem}_{i:03d}.yaml" for i in indices]
+    existing = [str(t) for t in targets if t.exists()]
+    if existing and not force:
+        more = f" and {len(existing) - 1} more" if len(existing) > 1 else ""
+        raise InputError(f"{existing[0]}{more} exist; pass --force to overwrite")
     written, invalid = 0, 0
     for i in indices:
         doc, _ = loader.load(file, i)
@@ -167,7 +174,7 @@ def import_relopush(
                 task_from_document(doc, f"{file}#{i}", None, base_line=i + 1)
             except TaskFileError as exc:
                 invalid += 1
-                err.print(f"[yellow]warning:[/] converted, but the task is invalid: {exc}", highlight=False)
+                err.print(f"[yellow]warning:[/] converted, but the task is invalid: {escape(str(exc))}", highlight=False)
         write_new_file(target, document_yaml(doc), force)
         written += 1
     out.print(f"wrote {written} task file(s) to {output}" + (f" ({invalid} invalid)" if invalid else ""))

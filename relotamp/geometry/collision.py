@@ -42,7 +42,31 @@ GEOMETRY_TOL = 1e-12
 _PAIR_BLOCK = 100_000
 _PREFILTER_BLOCK = 1_000_000
 # Bounding circles are widened by this (m) so that rounding can never drop a close pair.
-_CIRCLE_SLACK = 1e-9
+_CIRCLE_SLACK = 1e-6
+
+
+# OpenBLAS switches to multi-threaded GEMM above roughly a million multiply-adds; for these
+# skinny products on a shared machine that costs ~30 ms per call instead of ~1 ms.  Products
+# are therefore blocked below that size (single-threaded and cache-resident).
+_GEMM_BLOCK = 1 << 19
+
+
+def _matmul(A: np.ndarray, B: np.ndarray) -> FloatArray:
+    """A (m, k) @ B (k, n), blocked along the longer output axis to stay single-threaded."""
+    m, k = A.shape
+    n = B.shape[1]
+    if m * n * k <= _GEMM_BLOCK:
+        return A @ B
+    out = np.empty((m, n))
+    if n >= m:
+        step = max(1, _GEMM_BLOCK // (m * k))
+        for s in range(0, n, step):
+            np.matmul(A, B[:, s : s + step], out=out[:, s : s + step])
+    else:
+        step = max(1, _GEMM_BLOCK // (n * k))
+        for s in range(0, m, step):
+            np.matmul(A[s : s + step], B, out=out[s : s + step])
+    return out
 
 
 class PolygonBatch:
@@ -54,11 +78,22 @@ class PolygonBatch:
     n = 0 and offset +inf, so it never separates anything.
     """
 
-    __slots__ = ("data", "K")
+    __slots__ = ("data", "K", "_prefilter")
 
     def __init__(self, data: FloatArray, K: int) -> None:
         self.data = data
         self.K = K
+        self._prefilter: tuple[FloatArray, FloatArray] | None = None
+
+    def prefilter_terms(self) -> tuple[FloatArray, FloatArray]:
+        """(H (3, N) = [cx; cy; -1/2], |c|^2 (N,)) for `_near_pairs`; cached (static obstacles)."""
+        if self._prefilter is None:
+            cb = self.centre
+            H = np.empty((3, cb.shape[1]))
+            H[:2] = cb
+            H[2] = -0.5
+            self._prefilter = (H, cb[0] * cb[0] + cb[1] * cb[1])
+        return self._prefilter
 
     @property
     def size(self) -> int:
@@ -97,6 +132,13 @@ class PolygonBatch:
         if idx.dtype == bool:
             idx = np.flatnonzero(idx)
         return PolygonBatch(np.take(self.data, idx, axis=1), self.K)
+
+    def inside_rect(self, lo: FloatArray, hi: FloatArray) -> np.ndarray:
+        """(N,) bool: all vertices within the limits `lo`, `hi` (2, 1) from `rect_limits`."""
+        V = self.V
+        ok = np.all(V.min(axis=1) >= lo, axis=0)
+        ok &= np.all(V.max(axis=1) <= hi, axis=0)
+        return ok
 
     @staticmethod
     def concat(batches: Sequence[PolygonBatch]) -> PolygonBatch:
@@ -141,15 +183,27 @@ def batch_from_vertices(P: ArrayLike) -> PolygonBatch:
     return PolygonBatch(data, K)
 
 
-@lru_cache(maxsize=256)
-def _pose_coefficients(polygon: ConvexPolygon) -> FloatArray:
-    """Matrix (5K + 3, 7) taking pose features to the packed batch data (see batch_from_poses).
+@lru_cache(maxsize=512)
+def pose_coefficients(
+    polygon: ConvexPolygon, X_AB: tuple[float, float, float] | None = None
+) -> FloatArray:
+    """Matrix (5K + 3, 7) taking pose features of frame A to the packed batch data of
+    `polygon` held rigidly at X_AB in A (the body frame itself if X_AB is None).
 
-    Features per pose: (cos, sin, x, y, cos*x + sin*y, cos*y - sin*x, 1).
+    With X_AB = X_RO this gives the carried object straight from the robot poses.  Features
+    per pose (`pose_features`): (cos, sin, x, y, cos*x + sin*y, cos*y - sin*x, 1).
     """
-    v, nb, a = polygon.vertices, polygon.face_normals, polygon.apothems
-    (cb, rb) = polygon.bounding_circle
-    K = polygon.num_faces
+    v, nb = polygon.vertices, polygon.face_normals
+    if X_AB is not None:
+        x, y, th = (float(q) for q in X_AB)
+        c, s = np.cos(th), np.sin(th)
+        R = np.array([[c, -s], [s, c]])
+        v = v @ R.T + [x, y]
+        nb = nb @ R.T
+    a = np.einsum("kd,kd->k", nb, v)
+    cb = v.mean(axis=0)
+    rb = float(np.max(np.hypot(v[:, 0] - cb[0], v[:, 1] - cb[1])))
+    K = v.shape[0]
     C = np.zeros((5 * K + 3, 7))
     vx, vy, nx, ny = v[:, 0], v[:, 1], nb[:, 0], nb[:, 1]
     # world vertex: x = px + c vx - s vy, y = py + s vx + c vy
@@ -158,7 +212,7 @@ def _pose_coefficients(polygon: ConvexPolygon) -> FloatArray:
     # world normal: rotated body normal
     C[2 * K : 3 * K, 0], C[2 * K : 3 * K, 1] = nx, -ny
     C[3 * K : 4 * K, 0], C[3 * K : 4 * K, 1] = ny, nx
-    # offset n_W . p_W = a + nx (c px + s py) + ny (c py - s px)
+    # offset n_W . v_W = a + nx (c px + s py) + ny (c py - s px)
     C[4 * K : 5 * K, 4], C[4 * K : 5 * K, 5], C[4 * K : 5 * K, 6] = nx, ny, a
     C[5 * K, 0], C[5 * K, 1], C[5 * K, 2] = cb[0], -cb[1], 1.0
     C[5 * K + 1, 0], C[5 * K + 1, 1], C[5 * K + 1, 3] = cb[1], cb[0], 1.0
@@ -167,18 +221,25 @@ def _pose_coefficients(polygon: ConvexPolygon) -> FloatArray:
     return C
 
 
-def batch_from_poses(polygon: ConvexPolygon, X_WB: ArrayLike) -> PolygonBatch:
-    """PolygonBatch of `polygon` at poses X_WB (N, 3): one small matrix product, no per-pose
-    normal recomputation (the body normals are rotated)."""
+def pose_features(X_WB: ArrayLike) -> FloatArray:
+    """Features (7, N) of poses X_WB (N, 3) that `pose_coefficients` matrices act on."""
     X = np.asarray(X_WB, dtype=float).reshape(-1, 3)
     F = np.empty((7, X.shape[0]))
     c, s = np.cos(X[:, 2], out=F[0]), np.sin(X[:, 2], out=F[1])
     px, py = X[:, 0], X[:, 1]
     F[2], F[3] = px, py
-    F[4] = c * px + s * py
-    F[5] = c * py - s * px
+    np.multiply(c, px, out=F[4])
+    F[4] += s * py
+    np.multiply(c, py, out=F[5])
+    F[5] -= s * px
     F[6] = 1.0
-    return PolygonBatch(_pose_coefficients(polygon) @ F, polygon.num_faces)
+    return F
+
+
+def batch_from_poses(polygon: ConvexPolygon, X_WB: ArrayLike) -> PolygonBatch:
+    """PolygonBatch of `polygon` at poses X_WB (N, 3): one small matrix product, no per-pose
+    normal recomputation (the body normals are rotated)."""
+    return PolygonBatch(_matmul(pose_coefficients(polygon), pose_features(X_WB)), polygon.num_faces)
 
 
 def edge_normals(P: ArrayLike) -> tuple[FloatArray, FloatArray]:
@@ -249,17 +310,24 @@ def overlap_paired_batches(A: PolygonBatch, B: PolygonBatch, margin: float) -> n
 def _near_pairs(
     A: PolygonBatch, B: PolygonBatch, margin: float, start: int, stop: int
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Index pairs (i, j), i in [start, stop), whose bounding circles come within `margin`."""
+    """Index pairs (i, j), i in [start, stop), whose bounding circles come within `margin`.
+
+    |a - b|^2 < R_j^2  <=>  a.b - |a|^2 / 2 > (|b|^2 - R_j^2) / 2, so the whole (n, M) test is
+    one small matrix product and one comparison.  R_j uses the largest radius in A[start:stop]
+    (exact for a batch of one shape at many poses, conservative otherwise), widened by
+    `_CIRCLE_SLACK` to absorb the rounding of the expansion.
+    """
     ca = A.centre[:, start:stop]
-    cb = B.centre
-    dx = ca[0][:, None] - cb[0]
-    dy = ca[1][:, None] - cb[1]
-    dx *= dx
-    dy *= dy
-    dx += dy
-    reach = A.radius[start:stop, None] + (B.radius + (margin + _CIRCLE_SLACK))
+    G = np.empty((3, ca.shape[1]))
+    G[:2] = ca
+    np.multiply(ca[0], ca[0], out=G[2])
+    G[2] += ca[1] * ca[1]
+    H, bb = B.prefilter_terms()
+    reach = B.radius + (float(A.radius[start:stop].max()) + margin + _CIRCLE_SLACK)
     reach *= reach
-    i, j = np.nonzero(dx < reach)
+    thresh = bb - reach
+    thresh *= 0.5
+    i, j = np.nonzero(_matmul(G.T, H) > thresh)
     if start:
         i += start
     return i, j
@@ -345,21 +413,18 @@ def polygons_inside_rect(P: ArrayLike, bounds: Sequence[float], margin: float = 
     P = np.asarray(P, dtype=float)
     if P.ndim < 2 or P.shape[-1] != 2:
         raise ValueError(f"P must have shape (N, K, 2), got {P.shape}")
-    return inside_rect(P[..., 0], P[..., 1], -1, bounds, _check_margin(margin))
-
-
-def inside_rect(
-    x: np.ndarray, y: np.ndarray, axis: int, bounds: Sequence[float], margin: float
-) -> np.ndarray:
-    """All of the vertex coordinates x, y along `axis` inside the shrunk rectangle."""
-    xmin, ymin, xmax, ymax = (float(b) for b in bounds)
-    lo_x, lo_y = xmin + margin - GEOMETRY_TOL, ymin + margin - GEOMETRY_TOL
-    hi_x, hi_y = xmax - margin + GEOMETRY_TOL, ymax - margin + GEOMETRY_TOL
-    ok = x.min(axis=axis) >= lo_x
-    ok &= x.max(axis=axis) <= hi_x
-    ok &= y.min(axis=axis) >= lo_y
-    ok &= y.max(axis=axis) <= hi_y
+    lo, hi = rect_limits(bounds, _check_margin(margin))
+    ok = np.all(P.min(axis=-2) >= lo[:, 0], axis=-1)
+    ok &= np.all(P.max(axis=-2) <= hi[:, 0], axis=-1)
     return ok
+
+
+def rect_limits(bounds: Sequence[float], margin: float) -> tuple[FloatArray, FloatArray]:
+    """Lower and upper (x, y) limits (2, 1) of the shrunk rectangle, tolerance included."""
+    xmin, ymin, xmax, ymax = (float(b) for b in bounds)
+    lo = np.array([[xmin], [ymin]]) + (margin - GEOMETRY_TOL)
+    hi = np.array([[xmax], [ymax]]) - (margin - GEOMETRY_TOL)
+    return lo, hi
 
 
 def pad_polygons(polygons: Sequence[ArrayLike]) -> FloatArray:

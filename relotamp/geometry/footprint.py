@@ -10,7 +10,8 @@ so the push line passes through the object's reference point and the robot pose 
 p_R = c(o) - (LF + a_k) u(theta_R), exactly as in the paper.  For regular polygons and
 rectangles (all benchmark objects) this is the face midpoint.  For an irregular polygon it
 may differ from the midpoint, and for a very obtuse face it may even lie outside the face
-segment: callers that allow such shapes should check `contact_points` against the faces.
+segment (`ConvexPolygon.contact_on_face` is then False): the bumper would miss the face, so
+callers that allow such shapes should not push on those faces.
 """
 
 from __future__ import annotations

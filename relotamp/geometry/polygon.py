@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from relotamp.geometry.se2 import TWO_PI, FloatArray, rotate, transform_points
+from relotamp.geometry.se2 import TWO_PI, FloatArray, rotate, transform_points, wrap_angle
 
 # Relative tolerances of the validation (scale-free: lengths relative to the polygon size,
 # turning angles as sines).
@@ -43,7 +43,7 @@ class ConvexPolygon:
         collinear vertices, a non-convex or self-intersecting outline, or a body origin that
         is not strictly inside.
         """
-        return cls(np.asarray(vertices, dtype=float))
+        return cls(vertices)
 
     @classmethod
     def rectangle(cls, length_x: float, width_y: float) -> ConvexPolygon:
@@ -104,13 +104,13 @@ class ConvexPolygon:
         """Outward unit normals (K, 2) of the faces, body frame."""
         e = np.roll(self.vertices, -1, axis=0) - self.vertices
         n = np.stack([e[:, 1], -e[:, 0]], axis=-1) / np.hypot(e[:, 0], e[:, 1])[:, None]
-        return _readonly(n)
+        return _readonly(n + 0.0)  # no signed zeros, so the angles land in (-pi, pi]
 
     @cached_property
     def face_normal_angles(self) -> FloatArray:
         """Angles (K,) of the outward normals in the body frame, in (-pi, pi]."""
         n = self.face_normals
-        return _readonly(np.arctan2(n[:, 1], n[:, 0]))
+        return _readonly(wrap_angle(np.arctan2(n[:, 1], n[:, 0])))
 
     @cached_property
     def face_midpoints(self) -> FloatArray:
@@ -131,6 +131,19 @@ class ConvexPolygon:
         (any polygon whose origin is equidistant from each face's two end vertices).
         """
         return _readonly(self.apothems[:, None] * self.face_normals)
+
+    @cached_property
+    def contact_on_face(self) -> np.ndarray:
+        """(K,) bool: does `contact_points[k]` lie on face k's segment (end points included)?
+
+        Always true for regular polygons, rectangles and any face whose angles at both ends
+        seen from the origin are acute; false for some faces of lopsided polygons, where a
+        bumper centred on the push line would miss the face.
+        """
+        v0, v1 = self.vertices, np.roll(self.vertices, -1, axis=0)
+        e = v1 - v0
+        t = np.einsum("kd,kd->k", self.contact_points - v0, e) / np.einsum("kd,kd->k", e, e)
+        return _readonly((t >= -1e-12) & (t <= 1 + 1e-12))
 
     @cached_property
     def circumradius(self) -> float:

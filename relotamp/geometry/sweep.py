@@ -7,8 +7,10 @@ answers batched queries: many poses, or many sampled paths at once.
 
 from __future__ import annotations
 
+import operator
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -16,12 +18,14 @@ from numpy.typing import ArrayLike
 from relotamp.geometry.collision import (
     PolygonBatch,
     _check_margin,
-    batch_from_poses,
+    _matmul,
     batch_from_vertices,
-    inside_rect,
     overlap_any,
     overlap_pairwise_batches,
     pad_polygons,
+    pose_coefficients,
+    pose_features,
+    rect_limits,
 )
 from relotamp.geometry.footprint import RobotFootprint
 from relotamp.geometry.polygon import ConvexPolygon
@@ -51,6 +55,7 @@ class SweepChecker:
     margin: float = 0.0
     max_spacing: float = MAX_SAMPLE_SPACING
     _batch: PolygonBatch = field(init=False, repr=False)
+    _limits: tuple[FloatArray, FloatArray] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         b = tuple(float(v) for v in self.bounds)
@@ -84,6 +89,7 @@ class SweepChecker:
         obs.setflags(write=False)
         object.__setattr__(self, "obstacles", obs)
         object.__setattr__(self, "_batch", batch_from_vertices(obs))
+        object.__setattr__(self, "_limits", rect_limits(b, self.margin))
 
     @property
     def num_obstacles(self) -> int:
@@ -127,17 +133,17 @@ class SweepChecker:
         """
         X, batch = self._flat_poses(X_WR)
         parts = self._parts(X, carried, carried_face)
-        free = np.ones(X.shape[0], dtype=bool)
-        for part in parts:
-            V = part.V
-            free &= inside_rect(V[0], V[1], 0, self.bounds, self.margin)
+        lo, hi = self._limits
+        free = parts[0].inside_rect(lo, hi)
+        for part in parts[1:]:
+            free &= part.inside_rect(lo, hi)
 
         obstacles = self._batch if ignore is None else self._batch.take(self._active(ignore))
-        if obstacles.size and free.any():
-            # Only poses that passed the wall test need the obstacle test.
-            if free.all():
-                free = ~overlap_any(parts, obstacles, self.margin)
-            else:
+        n_free = int(np.count_nonzero(free))
+        if obstacles.size and n_free:
+            if 4 * n_free >= 3 * free.size:
+                free &= ~overlap_any(parts, obstacles, self.margin)
+            else:  # many poses already failed at the walls: test only the others
                 idx = np.flatnonzero(free)
                 free[idx] = ~overlap_any([p.take(idx) for p in parts], obstacles, self.margin)
         return free.reshape(batch)
@@ -155,17 +161,26 @@ class SweepChecker:
         """Robot footprint (and carried object) polygons at robot poses X (P, 3)."""
         if (carried is None) != (carried_face is None):
             raise ValueError("give both carried and carried_face, or neither")
-        parts = [batch_from_poses(self.footprint.polygon, X)]
-        if carried is not None:
-            X_WO = self.footprint.carried_object_pose(X, carried, carried_face)
-            parts.append(batch_from_poses(carried, X_WO))
+        if carried_face is not None:
+            if isinstance(carried_face, bool | np.bool_):
+                raise ValueError(f"carried_face must be an integer, got {carried_face!r}")
+            try:
+                carried_face = operator.index(carried_face)
+            except TypeError:
+                raise ValueError(f"carried_face must be an integer, got {carried_face!r}") from None
+        coef, ks = _part_coefficients(self.footprint, carried, carried_face)
+        data = _matmul(coef, pose_features(X))  # one product for the robot and its load
+        parts, row = [], 0
+        for k in ks:
+            parts.append(PolygonBatch(data[row : row + 5 * k + 3], k))
+            row += 5 * k + 3
         return parts
 
     def _check_paths(self, poses: ArrayLike) -> FloatArray:
         P = np.asarray(poses, dtype=float)
         if P.ndim != 3 or P.shape[-1] != 3 or P.shape[1] < 1:
             raise ValueError(f"poses must have shape (N, S, 3) with S >= 1, got {P.shape}")
-        if P.shape[1] > 1:
+        if P.shape[0] and P.shape[1] > 1:
             step = np.hypot(*np.moveaxis(np.diff(P[..., :2], axis=1), -1, 0))
             worst = float(step.max())
             if worst > self.max_spacing * (1 + _SPACING_RTOL):
@@ -224,3 +239,19 @@ class SweepChecker:
         for part in self._parts(X, carried, carried_face):
             hit |= overlap_pairwise_batches(part, self._batch, self.margin)
         return hit.reshape(*batch, self.num_obstacles)
+
+
+@lru_cache(maxsize=256)
+def _part_coefficients(
+    footprint: RobotFootprint, carried: ConvexPolygon | None, carried_face: int | None
+) -> tuple[FloatArray, tuple[int, ...]]:
+    """Stacked pose coefficients of the robot footprint and the carried object (in R)."""
+    coefs = [pose_coefficients(footprint.polygon)]
+    ks = [footprint.polygon.num_faces]
+    if carried is not None:
+        X_RO = footprint.object_offset_in_robot(carried, carried_face)
+        coefs.append(pose_coefficients(carried, tuple(float(q) for q in X_RO)))
+        ks.append(carried.num_faces)
+    coef = np.vstack(coefs)
+    coef.setflags(write=False)
+    return coef, tuple(ks)

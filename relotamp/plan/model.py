@@ -126,9 +126,14 @@ def compute_metrics(actions: list[Action], search: SearchStats | None = None) ->
 
 
 def task_hash(task) -> str:
-    """Stable hash of a task's content (its canonical JSON)."""
+    """Stable hash of the problem a task poses (room, robot, objects, goals, assignment).
+
+    The name and the planner settings are left out, so a plan stays valid for the same
+    problem planned with another budget or seed."""
     import hashlib
     import json
 
-    canonical = json.dumps(task.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+    data = task.model_dump(mode="json", exclude={"name", "planner"})
+    data["assignment"] = task.resolved_assignment()
+    canonical = json.dumps(data, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canonical.encode()).hexdigest()

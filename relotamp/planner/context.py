@@ -73,6 +73,9 @@ class PlanningContext:
         self.start_state = WorldState(
             np.array([o.pose.as_tuple() for o in t.objects]), np.array(t.robot.start.as_tuple()), tuple(False for _ in self.names)
         )
+        # an object that starts at its goal is arranged from the start (it stays an obstacle)
+        done = tuple(self.at_goal(i, self.start_state.poses[i]) for i in range(len(self.names)))
+        self.start_state = WorldState(self.start_state.poses, self.start_state.robot, done)
         kmax = max(len(p.vertices) for p in self.polygons)
         self._kmax = kmax
         # bounding radius of each object about its vertex mean (the collision broad phase)

@@ -63,8 +63,9 @@ def candidates(ctx: PlanningContext, state: WorldState, graph: PTGraph, with_pre
             if route is not None:
                 out.append(Candidate(j, k, l_face, route.cost, route=route))
                 routed.add((k, l_face))
-        if with_prerelocation and ctx.prerelocation is not None and not routed:
-            out += prerelocation_candidates(ctx, state, j, pairs)
+        if with_prerelocation and ctx.prerelocation is not None:
+            # the paper: a prerelocation wherever the direct (k, l) push is infeasible
+            out += prerelocation_candidates(ctx, state, j, [p for p in pairs if p not in routed])
     return sorted(out, key=Candidate.sort_key)
 
 

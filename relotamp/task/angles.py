@@ -6,7 +6,7 @@ import math
 import re
 from typing import Annotated, Any
 
-from pydantic import BeforeValidator
+from pydantic import BeforeValidator, WithJsonSchema
 
 _ANGLE_RE = re.compile(
     r"^\s*(?P<value>[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?)\s*(?P<unit>deg|degrees?|rad|radians?|°)?\s*$"
@@ -31,4 +31,12 @@ def parse_angle(value: Any) -> Any:
     raise ValueError(f"an angle must be a number or a string like '90 deg', got {type(value).__name__}")
 
 
-Angle = Annotated[float, BeforeValidator(parse_angle)]
+ANGLE_JSON_SCHEMA = {
+    "anyOf": [
+        {"type": "number"},
+        {"type": "string", "pattern": r"^\s*[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?\s*(deg|degrees?|rad|radians?|°)?\s*$"},
+    ],
+    "description": "radians, or a string such as '90 deg' or '1.57 rad'",
+}
+
+Angle = Annotated[float, BeforeValidator(parse_angle), WithJsonSchema(ANGLE_JSON_SCHEMA)]

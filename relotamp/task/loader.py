@@ -156,16 +156,20 @@ def load_task(source: str | Path, registry=None) -> Task:
 
 
 def find_task_loader(path: Path, registry=None):
-    """The task-loader plugin that claims this file's suffix."""
+    """The task-loader plugin that claims this file's suffix (two claimants are an error)."""
     if registry is None:
         from relotamp.plugin_manager import default_registry
 
         registry = default_registry()
+    claims = {}
     for name in registry.names("task_loader"):
         loader = registry.create("task_loader", name)
-        if path.suffix.lower() in loader.suffixes:
-            return loader
-    known = list(NATIVE_SUFFIXES)
-    for name in registry.names("task_loader"):
-        known += list(registry.create("task_loader", name).suffixes)
-    raise InputError(f"{path}: unknown task file type '{path.suffix}'; known: {', '.join(known)}")
+        for suffix in loader.suffixes:
+            claims.setdefault(suffix, []).append((name, loader))
+    found = claims.get(path.suffix.lower(), [])
+    if len(found) > 1:
+        raise InputError(f"{path}: task loaders {', '.join(n for n, _ in found)} all claim '{path.suffix}'; disable one")
+    if not found:
+        known = list(NATIVE_SUFFIXES) + sorted(claims)
+        raise InputError(f"{path}: unknown task file type '{path.suffix}'; known: {', '.join(known)}")
+    return found[0][1]

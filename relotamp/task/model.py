@@ -25,8 +25,28 @@ class _Model(BaseModel):
 PositiveFloat = float  # documented positivity is enforced by Field(gt=0)
 
 
+def _one_of_forms(*extra: dict[str, Any]):
+    """json_schema_extra: the model's object form, or any of the short forms it accepts."""
+
+    def patch(schema: dict[str, Any]) -> None:
+        full = dict(schema)
+        schema.clear()
+        schema["anyOf"] = [full, *extra]
+        if "title" in full:
+            schema["title"] = full["title"]
+
+    return patch
+
+
 class Pose2(_Model):
     """A planar pose: x, y in metres, theta in radians (or "90 deg")."""
+
+    model_config = ConfigDict(
+        json_schema_extra=_one_of_forms(
+            {"type": "array", "minItems": 2, "maxItems": 3, "description": "[x, y] or [x, y, theta]",
+             "items": {"anyOf": [{"type": "number"}, {"type": "string"}]}}
+        )
+    )
 
     x: float
     y: float
@@ -68,7 +88,7 @@ class Robot(_Model):
     """Rear-axle simple car with a flat front bumper."""
 
     wheelbase: float = Field(0.29, gt=0, description="axle distance (m)")
-    rear: float = Field(0.12, ge=0, description="rear axle to the back of the footprint, LB (m)")
+    rear: float = Field(0.12, gt=0, description="rear axle to the back of the footprint, LB (m)")
     front: float = Field(0.375, gt=0, description="rear axle to the bumper, LF (m)")
     width: float = Field(0.285, gt=0, description="footprint width (m)")
     push_turning_radius: float | None = Field(
@@ -118,6 +138,10 @@ class Robot(_Model):
 
 class Shape(_Model):
     """A convex polygon: either `square: side` or explicit `vertices` (body frame, m)."""
+
+    model_config = ConfigDict(
+        json_schema_extra=_one_of_forms({"type": "number", "exclusiveMinimum": 0, "description": "side of a square (m)"})
+    )
 
     square: float | None = Field(None, gt=0, description="side length of a square (m)")
     vertices: list[tuple[float, float]] | None = Field(

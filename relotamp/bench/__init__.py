@@ -1,0 +1,1 @@
+"""Benchmarks: planning runs over instance sets, and their summaries."""
