@@ -1,12 +1,8 @@
 #!/usr/bin/env bash
-# Create (or reuse) .venv, install relotamp and run the main job on the example task.
+# Create (or reuse) .venv, install relotamp and run the main job on the example task:
+# validate it, plan it (the plan is verified), write the plan and its trajectory to out/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-PY="${PYTHON:-python3}"
-if [ ! -x .venv/bin/python ]; then
-  "$PY" -m venv .venv
-fi
-.venv/bin/python -m pip install --quiet --upgrade pip
-.venv/bin/python -m pip install --quiet -e .
+source scripts/venv.sh
 .venv/bin/relotamp validate examples/tasks/three_blocks.yaml
 exec .venv/bin/relotamp plan examples/tasks/three_blocks.yaml -o out/plan.json --trajectory out/trajectory.csv --force

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from relotamp.interfaces import ClearingResult, ObstacleClearing
-from relotamp.planner.collision import path_blockers
+from relotamp.geometry import SweepChecker
 from relotamp.planner.context import PlanningContext
 from relotamp.planner.state import WorldState
 
@@ -67,10 +67,6 @@ class StraightLineClearing(ObstacleClearing):
     def _clear_of_sweep(ctx, verts, keep_clear, carried, carried_face) -> np.ndarray:
         """(C,) True where the blocker at candidate pose c touches neither the robot nor the
         carried object anywhere along `keep_clear`."""
-        radii = np.sqrt(((verts - verts.mean(1, keepdims=True)) ** 2).sum(-1)).max(1)
         far = (-1e9, -1e9, 1e9, 1e9)  # containment is not the question here
-        _, blocked = path_blockers(
-            keep_clear[None], ctx.robot_vertices, ctx.polygons[carried].vertices, ctx.X_RO(carried, carried_face),
-            verts, radii, far, ctx.margin,
-        )
-        return ~blocked[0]
+        checker = SweepChecker(far, ctx.footprint, verts, ctx.margin)
+        return ~checker.obstacles_hit(keep_clear, ctx.polygons[carried], carried_face).any(axis=0)

@@ -1,23 +1,25 @@
 """Hybrid A* for the car-like robot without an object (forward and reverse).
 
-The search runs over continuous poses binned into a lattice of (x, y, heading) cells: the
-x-y cells have the query's map resolution and the heading has `heading_bins` bins.  Each
-expansion applies the motion primitives (constant curvature arcs of length `step`, every
-steering level in both gears), checks all their swept poses in one `collision_free` call,
-and keeps the cheapest arrival in each cell.  A Reeds-Shepp shot to the goal, checked by
-sampling, ends the search, so a returned plan ends exactly at the goal.
+The search runs over continuous poses binned into a lattice of (x, y, heading) cells of
+`cell_size` metres and `heading_bins` bins.  Each expansion applies the motion primitives
+(constant-curvature arcs of length `step`, every steering level in both gears), checks all
+their swept poses in one `collision_free` call, and keeps the cheapest arrival in each cell.
+A Reeds-Shepp shot to the goal, checked by sampling, ends the search, so a returned plan
+ends exactly at the goal.
 
 Heuristic: the larger of the obstacle-free Reeds-Shepp length and a 2-D grid distance
-(Dijkstra from the goal over the map, with the obstacles grown by `grid_clearance`).  The
-grid also proves infeasibility early: cells are marked blocked only where no rear-axle
-position inside them can be `grid_clearance` away from every obstacle and wall, so when
-`grid_clearance` does not exceed the true axle clearance of the robot (for the default
-robot, min(LB, w/2) = 0.12 m), a start that the grid cannot connect to the goal has no
-path at all.
+(Dijkstra from the goal over the map at the query resolution, obstacles grown by
+`grid_clearance`), times `heuristic_weight`.  The Reeds-Shepp term is evaluated lazily,
+when a node first reaches the top of the open list.  The grid also proves infeasibility
+early: a cell is blocked only where no rear-axle position inside it can be
+`grid_clearance` away from every obstacle and wall, so when `grid_clearance` does not
+exceed the robot's true axle clearance (for the default robot min(LB, w/2) = 0.12 m), a
+start that the grid cannot connect to the goal has no path at all.
 
 Every returned path is re-integrated from the start and checked with `collision_free` at
-`validation_spacing` (1 cm) before it is returned; a path failing that check is dropped and
-the search goes on.
+`validation_spacing` (1 cm) before it is returned; a path failing that check is dropped
+and the search goes on.  With `shortcut`, a collision-free Reeds-Shepp shot to the goal
+from an earlier node of the found chain replaces the tail when that is cheaper.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ import numpy as np
 
 from relotamp.interfaces.segments import PathPiece, integrate_pieces, sample_pieces
 from relotamp.interfaces.transit_planner import TransitPlanner, TransitQuery, TransitResult
-from relotamp_hybrid_astar.reeds_shepp import reeds_shepp_distance, reeds_shepp_path
+from relotamp_hybrid_astar.reeds_shepp import _make_path, _solve, reeds_shepp_distance, reeds_shepp_path
 
 __all__ = ["HybridAStar", "merge_pieces"]
 
@@ -175,47 +177,59 @@ class _Grid:
         # half a diagonal away from their cell centres.
         self.bound = np.maximum(self.dist - diag, 0.0)
 
-    def lookup(self, xy: np.ndarray) -> np.ndarray:
-        i = np.clip(np.floor((xy[:, 0] - self.xmin) / self.res).astype(int), 0, self.nx - 1)
-        j = np.clip(np.floor((xy[:, 1] - self.ymin) / self.res).astype(int), 0, self.ny - 1)
-        return self.bound[i, j]
-
 
 class HybridAStar(TransitPlanner):
     """Hybrid A* with Reeds-Shepp shots for the robot without an object.
 
-    Parameters (all keyword-only):
+    Parameters (all keyword-only; lengths in metres):
 
     heading_bins : int >= 8, default 72
         Heading bins of the search lattice (72 = 5 degrees).
     step : float > 0 or None, default None
-        Arc length of one motion primitive in metres; None means 2 x the query resolution
-        (0.2 m on the default 0.1 m map), which leaves the start cell in one step.
+        Arc length of one motion primitive; None means 3 x the query resolution (0.3 m on
+        the default 0.1 m map).  It should exceed the cell diagonal so that every
+        primitive leaves its cell.
+    cell_size : float > 0 or None, default None
+        x-y size of a search-lattice cell; None means 2 x the query resolution (0.2 m).
+    min_step : float > 0 or None, default None
+        A primitive that collides is cut back to its last collision-free sample when that
+        is at least this long (partial extension, so the robot can manoeuvre out of tight
+        spots such as a start at an object's face); None means step / 3.  Must not exceed
+        `step`.
     steering : tuple of floats in [-1, 1], default (1.0, 0.0, -1.0)
         Steering levels as fractions of the maximum curvature 1/radius (left positive);
         e.g. (1, 0.5, 0, -0.5, -1) adds half-curvature arcs.  Every level is used in both
         gears.
     reverse_penalty : float >= 1, default 2.0
-        Cost multiplier on reverse arc length (>= 1 keeps the heuristic admissible).
+        Cost multiplier on reverse arc length (>= 1 keeps the heuristic a lower bound).
     direction_change_penalty : float >= 0, default 0.5
-        Cost (metres-equivalent) added at each gear change between primitives.
+        Cost (metres-equivalent) added at each gear change.
     steer_penalty : float >= 0, default 0.05
-        Cost per metre of arc, scaled by |steering level|, that prefers straight motion.
-    heuristic_weight : float >= 1, default 1.0
-        Weight on the heuristic (1 = A*; larger trades optimality for speed).
+        Cost per metre of arc times |steering level|, which prefers straight motion.
+    heuristic_weight : float >= 1, default 1.5
+        Weight on the heuristic (1 = A*; the cost of a found path is then within this
+        factor of the lattice optimum for an admissible heuristic).
     max_expansions : int >= 1, default 20000
         Expansion budget per query.
     analytic_expansion_every : int >= 1, default 3
-        Try a Reeds-Shepp shot to the goal at the start and then every N-th expansion.
-        A shot is skipped when the grid distance already proves it must hit something.
+        Try a Reeds-Shepp shot to the goal from the start and then at every N-th
+        expansion; a shot is skipped when the grid distance already exceeds its length.
     motion_check_spacing : float in (0, 0.02], default 0.02
         Travel between collision-checked poses on primitives and shots during the search.
     validation_spacing : float in (0, 0.01], default 0.01
-        Travel between checked poses in the final check of a path before it is returned.
+        Travel between checked poses in the final check of a path before it is returned
+        (the poses of `sample_pieces` at this spacing, plus those at half of it).
     grid_clearance : float >= 0, default 0.12
-        Distance (m) the rear-axle point must keep from obstacles and walls for the grid
+        Distance the rear-axle point must keep from obstacles and walls in the grid
         heuristic; must not exceed the robot's true clearance (min(LB, w/2) plus the
         collision margin) or the grid may cut real passages.  0 disables the inflation.
+    shortcut : bool, default True
+        After a path is found, replace its tail by a cheaper collision-free Reeds-Shepp
+        shot from an earlier node where one exists.
+
+    Measured on the ReloPush-BOSS 8-object room (4 x 5.2 m, 8 squares, 520 queries from
+    the robot start to a point 5 cm behind every pushing pose): median ~27 ms, mean ~67 ms
+    per query with the defaults (about 40 % of it in `collision_free`).
     """
 
     def __init__(
@@ -227,25 +241,28 @@ class HybridAStar(TransitPlanner):
         reverse_penalty: float = 2.0,
         direction_change_penalty: float = 0.5,
         steer_penalty: float = 0.05,
-        heuristic_weight: float = 1.0,
+        heuristic_weight: float = 1.5,
         max_expansions: int = 20000,
         analytic_expansion_every: int = 3,
         motion_check_spacing: float = 0.02,
         validation_spacing: float = 0.01,
         grid_clearance: float = 0.12,
         cell_size: float | None = None,
+        min_step: float | None = None,
         shortcut: bool = True,
     ):
-        if not isinstance(shortcut, bool):
-            raise TypeError(f"shortcut must be a bool, got {shortcut!r}")
-        self.shortcut = shortcut
-        if cell_size is not None:
-            _check_number("cell_size", cell_size, low=0.0, low_open=True)
-        self.cell_size = cell_size
         self.heading_bins = _check_number("heading_bins", heading_bins, low=8, integer=True)
         if step is not None:
             _check_number("step", step, low=0.0, low_open=True)
         self.step = step
+        if cell_size is not None:
+            _check_number("cell_size", cell_size, low=0.0, low_open=True)
+        self.cell_size = cell_size
+        if min_step is not None:
+            _check_number("min_step", min_step, low=0.0, low_open=True)
+            if step is not None and min_step > step:
+                raise ValueError(f"min_step ({min_step}) must not exceed step ({step})")
+        self.min_step = min_step
         steering = tuple(steering)
         if not steering:
             raise ValueError("steering must not be empty")
@@ -255,9 +272,7 @@ class HybridAStar(TransitPlanner):
             raise ValueError(f"steering levels must be distinct, got {steering!r}")
         self.steering = tuple(float(s) for s in steering)
         self.reverse_penalty = _check_number("reverse_penalty", reverse_penalty, low=1.0)
-        self.direction_change_penalty = _check_number(
-            "direction_change_penalty", direction_change_penalty, low=0.0
-        )
+        self.direction_change_penalty = _check_number("direction_change_penalty", direction_change_penalty, low=0.0)
         self.steer_penalty = _check_number("steer_penalty", steer_penalty, low=0.0)
         self.heuristic_weight = _check_number("heuristic_weight", heuristic_weight, low=1.0)
         self.max_expansions = _check_number("max_expansions", max_expansions, low=1, integer=True)
@@ -271,15 +286,18 @@ class HybridAStar(TransitPlanner):
             "validation_spacing", validation_spacing, low=0.0, low_open=True, high=0.01
         )
         self.grid_clearance = _check_number("grid_clearance", grid_clearance, low=0.0)
+        if not isinstance(shortcut, bool):
+            raise TypeError(f"shortcut must be a bool, got {shortcut!r}")
+        self.shortcut = shortcut
 
     def __repr__(self) -> str:
         opts = ", ".join(
             f"{k}={getattr(self, k)!r}"
             for k in (
-                "heading_bins", "step", "steering", "reverse_penalty",
+                "heading_bins", "step", "cell_size", "min_step", "steering", "reverse_penalty",
                 "direction_change_penalty", "steer_penalty", "heuristic_weight",
                 "max_expansions", "analytic_expansion_every", "motion_check_spacing",
-                "validation_spacing", "grid_clearance",
+                "validation_spacing", "grid_clearance", "shortcut",
             )
         )  # fmt: skip
         return f"HybridAStar({opts})"
@@ -287,7 +305,7 @@ class HybridAStar(TransitPlanner):
     # ------------------------------------------------------------------ planning
     def plan(self, query: TransitQuery, deadline: float | None = None) -> TransitResult:
         t0 = time.monotonic()
-        search = _Search(self, query, deadline, t0)
+        search = _Search(self, query, deadline)
         result = search.run()
         return TransitResult(
             success=result[0],
@@ -302,7 +320,7 @@ class HybridAStar(TransitPlanner):
 class _Search:
     """One query's search state (kept out of the planner so the planner is reusable)."""
 
-    def __init__(self, cfg: HybridAStar, query: TransitQuery, deadline, t0):
+    def __init__(self, cfg: HybridAStar, query: TransitQuery, deadline: float | None):
         self.cfg = cfg
         self.q = query
         self.deadline = deadline
@@ -316,21 +334,20 @@ class _Search:
         self.radius, self.res = radius, res
         self.start = np.asarray(query.start, dtype=float).reshape(3).copy()
         self.goal = np.asarray(query.goal, dtype=float).reshape(3).copy()
-        self.step = float(cfg.step) if cfg.step is not None else 2.0 * res
+        self.step = float(cfg.step) if cfg.step is not None else 3.0 * res
+        self.cell = float(cfg.cell_size) if cfg.cell_size is not None else 2.0 * res
         self.dtheta = _TWO_PI / cfg.heading_bins
-        self.cell = float(cfg.cell_size) if cfg.cell_size is not None else res
 
-        # Motion primitives: (curvature, gear, cost, steering level); order is fixed.
+        # Motion primitives: (curvature, gear, cost per metre); the order is fixed.
         prims = []
         for gear in (1, -1):
             for s in cfg.steering:
-                cost = self.step * (cfg.reverse_penalty if gear < 0 else 1.0)
-                cost += cfg.steer_penalty * self.step * abs(s)
-                prims.append((s / radius, gear, cost))
+                rate = (cfg.reverse_penalty if gear < 0 else 1.0) + cfg.steer_penalty * abs(s)
+                prims.append((s / radius, gear, rate))
         self.prims = prims
         self.p_curv = np.array([p[0] for p in prims])
         self.p_gear = np.array([p[1] for p in prims], dtype=int)
-        self.p_cost = np.array([p[2] for p in prims])
+        self.p_rate = np.array([p[2] for p in prims])
         # Swept samples of each primitive in the robot frame, at most motion_check_spacing apart.
         n = max(1, int(math.ceil(self.step / cfg.motion_check_spacing - 1e-12)))
         s = np.linspace(0.0, self.step, n + 1)[1:]
@@ -338,6 +355,10 @@ class _Search:
             np.zeros(3), self.p_curv[:, None] * np.ones(n), self.p_gear[:, None] * s[None, :]
         )  # (P, n, 3)
         self.n_samples = n
+        min_step = float(cfg.min_step) if cfg.min_step is not None else self.step / 3.0
+        if min_step > self.step:
+            raise ValueError(f"min_step ({min_step}) must not exceed step ({self.step})")
+        self.n_min = max(1, int(math.ceil(min_step / (self.step / n) - 1e-9)))
         self.local = local.reshape(-1, 3)
 
     # -------------------------------------------------------------- helpers
@@ -348,13 +369,15 @@ class _Search:
     def _timed_out(self) -> bool:
         return self.deadline is not None and time.monotonic() > self.deadline
 
-    def _shot(self, pose):
+    def _shot(self, pose, path=None):
         """Collision-checked Reeds-Shepp pieces from `pose` to the goal, or None.
 
-        The samples are checked coarse-to-fine (every 8th first), so that most failing
-        shots cost one small collision call.
+        `path` is the Reeds-Shepp path if already known.  The samples are checked
+        coarse-to-fine (every 8th first), so that most failing shots cost one small
+        collision call.
         """
-        path = reeds_shepp_path(pose, self.goal, self.radius)
+        if path is None:
+            path = reeds_shepp_path(pose, self.goal, self.radius)
         if not path.pieces:
             return ()
         poses, _ = sample_pieces(pose, list(path.pieces), self.cfg.motion_check_spacing)
@@ -393,8 +416,7 @@ class _Search:
             nodes.append(self.parent[nodes[-1]])
         nodes.reverse()
         prim_pieces = [
-            PathPiece(self.prims[self.prim[n]][0], self.prims[self.prim[n]][1], self.step)
-            for n in nodes[1:]
+            PathPiece(self.prims[self.prim[n]][0], self.prims[self.prim[n]][1], self.plen[n]) for n in nodes[1:]
         ]
         pieces = merge_pieces(prim_pieces + list(shot))
         if not self._validate(pieces):
@@ -403,6 +425,8 @@ class _Search:
             return pieces
         best = self._cost(pieces)
         for i, n in enumerate(nodes[:-1]):
+            if self._timed_out():
+                break
             if n in self.shot_tried:
                 continue
             self.shot_tried.add(n)
@@ -420,14 +444,21 @@ class _Search:
         return pieces
 
     def _validate(self, pieces) -> bool:
-        if not pieces:
-            return True
-        poses, _ = sample_pieces(self.start, list(pieces), self.cfg.validation_spacing)
+        """Does the chain end at the goal and pass `collision_free` at validation_spacing?
+
+        The samples of `sample_pieces(start, pieces, validation_spacing)` (what a verifier
+        at that spacing re-samples) are checked together with those at half the spacing, in
+        one call, so that slivers shorter than the spacing are caught more often too.
+        """
+        pieces = list(pieces)
+        spacing = self.cfg.validation_spacing
+        poses, _ = sample_pieces(self.start, pieces, spacing)
         end = poses[-1]
         err = max(abs(end[0] - self.goal[0]), abs(end[1] - self.goal[1]))
         if err > _GOAL_TOL or abs(_wrap(end[2] - self.goal[2])) > _GOAL_TOL:
             return False
-        return bool(self._free(poses).all())
+        finer, _ = sample_pieces(self.start, pieces, 0.5 * spacing)
+        return bool(self._free(np.concatenate([poses, finer[1:]])).all())
 
     # -------------------------------------------------------------- search
     def run(self):
@@ -445,6 +476,7 @@ class _Search:
 
         self.parent = [-1]
         self.prim = [-1]
+        self.plen = [0.0]
         self.rs_h = {}
         self.shot_tried = {0}
         self.poses = [tuple(float(v) for v in self.start)]
@@ -477,7 +509,8 @@ class _Search:
         gxmin, gymin, gres = self.grid.xmin, self.grid.ymin, self.grid.res
         gnx, gny = self.grid.nx, self.grid.ny
         cell, dth, bins = self.cell, self.dtheta, cfg.heading_bins
-        p_curv, p_gear, p_cost = self.p_curv, self.p_gear, self.p_cost.tolist()
+        p_curv, p_gear, p_rate = self.p_curv, self.p_gear, self.p_rate.tolist()
+        n_min = self.n_min
         p_gear_l = p_gear.tolist()
         dcp = cfg.direction_change_penalty
         every = cfg.analytic_expansion_every
@@ -499,7 +532,7 @@ class _Search:
         # evaluated lazily, when a node first reaches the top of the open list (its queue key
         # until then is the admissible max(grid, Euclidean) bound).
         poses = self.poses = [tuple(float(v) for v in self.start)]
-        parent, prim, gears, g_cost = self.parent, self.prim, [0], [0.0]
+        parent, prim, plen, gears, g_cost = self.parent, self.prim, self.plen, [0], [0.0]
         hgrid = [grid_h(*poses[0][:2])]
         exact = [False]
         keys = [key_of(*poses[0])]
@@ -519,8 +552,9 @@ class _Search:
             pose = poses[node]
             if not exact[node]:
                 exact[node] = True
-                h_rs = reeds_shepp_distance(pose, goal, radius)
-                self.rs_h[node] = h_rs
+                rs = _solve(pose, goal, radius, cutoff=hgrid[node])
+                h_rs = radius * rs[0]
+                self.rs_h[node] = (h_rs, rs)
                 f_new = g + w * max(hgrid[node], h_rs)
                 if heap and f_new > heap[0][0]:
                     counter += 1
@@ -531,9 +565,10 @@ class _Search:
             closed.add(key)
             self.expansions += 1
 
-            if node != 0 and self.expansions % every == 0 and hgrid[node] <= self.rs_h[node]:
+            h_rs, rs = self.rs_h[node]
+            if node != 0 and self.expansions % every == 0 and hgrid[node] <= h_rs:
                 self.shot_tried.add(node)
-                shot = self._shot(np.array(pose))
+                shot = self._shot(np.array(pose), _make_path(*rs, radius))
                 if shot is not None:
                     pieces = self._finish(node, shot)
                     if pieces is not None:
@@ -546,20 +581,23 @@ class _Search:
             world[:, 0] = px + c * local[:, 0] - s * local[:, 1]
             world[:, 1] = py + s * local[:, 0] + c * local[:, 1]
             world[:, 2] = pth + local[:, 2]
-            ok = self._free(world).reshape(n_prims, ns).all(axis=1)
-            if not ok.any():
+            free = self._free(world).reshape(n_prims, ns)
+            # Samples before the first collision; a blocked primitive is cut back to its last
+            # free sample when that still covers at least `min_step` (partial extension).
+            n_free = np.where(free.all(axis=1), ns, np.argmin(free, axis=1))
+            idx = np.nonzero(n_free >= n_min)[0]
+            if len(idx) == 0:
                 continue
-            idx = np.nonzero(ok)[0]
-            ends = integrate_pieces(
-                np.array(pose)[None, :], p_curv[idx], p_gear[idx] * self.step
-            ).tolist()
+            lengths = n_free[idx] * (self.step / ns)
+            lengths[n_free[idx] == ns] = self.step
+            ends = integrate_pieces(np.array(pose)[None, :], p_curv[idx], p_gear[idx] * lengths).tolist()
             gear0 = gears[node]
-            for end, p_i in zip(ends, idx.tolist(), strict=True):
+            for end, p_i, length in zip(ends, idx.tolist(), lengths.tolist(), strict=True):
                 ex, ey, eth = end
                 k2 = key_of(ex, ey, eth)
                 if k2 in closed:
                     continue
-                g2 = g + p_cost[p_i]
+                g2 = g + p_rate[p_i] * length
                 if gear0 != 0 and p_gear_l[p_i] != gear0:
                     g2 += dcp
                 if g2 >= best_g.get(k2, math.inf):
@@ -572,6 +610,7 @@ class _Search:
                 poses.append((ex, ey, eth))
                 parent.append(node)
                 prim.append(p_i)
+                plen.append(length)
                 gears.append(p_gear_l[p_i])
                 g_cost.append(g2)
                 hgrid.append(hg)

@@ -1,22 +1,27 @@
-"""Shortest Reeds-Shepp paths, batched in numpy.
+"""Shortest Reeds-Shepp paths: batched numpy lengths and a plain-Python single-pair path.
 
 The formulas are those of Reeds & Shepp (1990), section 8, with the corrections used by
-OMPL's `ReedsSheppStateSpace` (formulas 8.1-8.11 and the time-flip, reflection and
-backwards symmetries), so `reeds_shepp_length` agrees with
-`ompl.base.ReedsSheppStateSpace(radius).distance`.
+OMPL's `ReedsSheppStateSpace` (formulas 8.1-8.4 and 8.7-8.11 with the time-flip,
+reflection and backwards symmetries: 44 formula evaluations that cover the paper's 48
+words CSC, CCC, CCCC, CCSC and CCSCC), so the lengths agree with
+`ompl.base.ReedsSheppStateSpace(radius).distance` (which is in metres: rho times the
+normalised length).  Inside this module lengths are in units of the turning radius; the
+public functions take and return metres.
 
-Every base formula is evaluated once on a stack of the transformed goal poses (identity,
-time-flip, reflection, both; and the "backwards" variants for CCC and CCSC), which gives
-the 48 words of the family.  All arrays are in units of the turning radius inside this
-module; the public functions take and return metres.
+The numpy version evaluates every base formula once on a stack of the transformed targets
+(identity, time-flip, reflection, both, and the backwards variants); the scalar twin in
+`math` is about 5x faster for one pair and gives the pieces.  Ties between words resolve
+as in OMPL (first in OMPL's order).
 
 Public API
 ----------
 * `reeds_shepp_length(start, goal, radius)` -> (N,) shortest lengths for (N, 3) / (3,) poses.
-* `reeds_shepp_distance(start, goal, radius)` -> float, the same for one pair (plain-Python
-  twin of the formulas, faster than numpy for a single pair).
+* `reeds_shepp_distance(start, goal, radius, cutoff=None)` -> float, the same for one pair;
+  with `cutoff` it may stop early at any word no longer than the cutoff.
 * `reeds_shepp_path(start, goal, radius)` -> `ReedsSheppPath` (length, word, pieces) for one
-  pair of poses; `pieces` are `PathPiece`s (curvature 1/m, gear, length m).
+  pair of poses; `pieces` are `PathPiece`s (curvature +-1/radius or 0, gear +-1, length m)
+  with zero-length letters dropped.
+* `reeds_shepp_words()` -> the candidate words in evaluation order.
 """
 
 from __future__ import annotations
@@ -407,8 +412,16 @@ _SCALAR_FAMILIES = (
 )
 
 
-def _best_scalar(x: float, y: float, phi: float):
-    """(normalised length, candidate index, signed letter lengths) of the shortest word."""
+#: The fixed letters' total length of each family (CCSC: pi/2, CCSCC: pi), for pruning.
+_FIXED_LENGTH = (0.0, 0.0, 0.0, 0.0, 0.0, _HALF_PI, _HALF_PI, _PI)
+
+
+def _best_scalar(x: float, y: float, phi: float, cutoff: float = -1.0):
+    """(normalised length, candidate index, signed letter lengths) of the shortest word.
+
+    With `cutoff` >= 0 the search may stop early, as soon as a word no longer than `cutoff`
+    is found; the result is then an upper bound (<= cutoff) instead of the minimum.
+    """
     phi = _smod2pi(phi)
     s, c = math.sin(phi), math.cos(phi)
     xb = x * c + y * s
@@ -431,6 +444,12 @@ def _best_scalar(x: float, y: float, phi: float):
     best_seg = None
     ci = 0
     for fi, func in enumerate(_SCALAR_FAMILIES):
+        n_targets = 8 if _FAMILIES[fi][2] else 4
+        if best_len <= cutoff:
+            break
+        if best_len <= _FIXED_LENGTH[fi]:
+            ci += n_targets  # every word of this family is at least that long
+            continue
         for targets in (fwd, back) if _FAMILIES[fi][2] else (fwd,):
             for si in range(4):
                 seg = func(*targets[si])
@@ -456,11 +475,22 @@ def _scalar_target(start, goal, radius):
     return (c * dx + s * dy) / radius, (-s * dx + c * dy) / radius, th2 - th1
 
 
-def reeds_shepp_distance(start, goal, radius: float) -> float:
-    """Shortest Reeds-Shepp length (m) for one pair of (3,) poses (plain-Python fast path)."""
+def _solve(start, goal, radius: float, cutoff: float | None = None):
+    """(normalised length, candidate index, signed letter lengths) for one pair of poses."""
+    cut = -1.0 if cutoff is None else float(cutoff) / radius
+    return _best_scalar(*_scalar_target(start, goal, radius), cut)
+
+
+def reeds_shepp_distance(start, goal, radius: float, cutoff: float | None = None) -> float:
+    """Shortest Reeds-Shepp length (m) for one pair of (3,) poses (plain-Python fast path).
+
+    With `cutoff` (m), the evaluation stops as soon as some word no longer than `cutoff` is
+    found, and then returns that word's length: a value in [shortest, cutoff].  Use it for
+    max(other bound, Reeds-Shepp) where only lengths above `cutoff` matter.
+    """
     if not radius > 0:
         raise ValueError("radius must be positive")
-    return radius * _best_scalar(*_scalar_target(start, goal, radius))[0]
+    return radius * _solve(start, goal, radius, cutoff)[0]
 
 
 @dataclass(frozen=True)
@@ -476,13 +506,7 @@ class ReedsSheppPath:
     pieces: tuple[PathPiece, ...]
 
 
-def reeds_shepp_path(start: np.ndarray, goal: np.ndarray, radius: float) -> ReedsSheppPath:
-    """The shortest Reeds-Shepp path from `start` to `goal` (both (3,)) at `radius`."""
-    if not radius > 0:
-        raise ValueError("radius must be positive")
-    start = np.asarray(start, dtype=float).reshape(3)
-    goal = np.asarray(goal, dtype=float).reshape(3)
-    total, best, seg = _best_scalar(*_scalar_target(start, goal, radius))
+def _make_path(total: float, best: int, seg: list[float], radius: float) -> ReedsSheppPath:
     word = _CANDIDATES[best].word
     pieces: list[PathPiece] = []
     letters = []
@@ -497,6 +521,13 @@ def reeds_shepp_path(start: np.ndarray, goal: np.ndarray, radius: float) -> Reed
             continue
         pieces.append(PathPiece(float(curvature), gear, length))
         letters.append({_L: "L", _S: "S", _R: "R"}[letter] + ("+" if gear > 0 else "-"))
-    return ReedsSheppPath(
-        length=float(radius * total), word="".join(letters), pieces=tuple(pieces)
-    )
+    return ReedsSheppPath(length=float(radius * total), word="".join(letters), pieces=tuple(pieces))
+
+
+def reeds_shepp_path(start: np.ndarray, goal: np.ndarray, radius: float) -> ReedsSheppPath:
+    """The shortest Reeds-Shepp path from `start` to `goal` (both (3,)) at `radius`."""
+    if not radius > 0:
+        raise ValueError("radius must be positive")
+    start = np.asarray(start, dtype=float).reshape(3)
+    goal = np.asarray(goal, dtype=float).reshape(3)
+    return _make_path(*_solve(start, goal, radius), radius)

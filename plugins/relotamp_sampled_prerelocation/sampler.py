@@ -17,7 +17,7 @@ import numpy as np
 
 from relotamp.interfaces import PrerelocationOptimizer, PrerelocationProblem, PrerelocationResult
 from relotamp.planner.context import PlanningContext
-from relotamp.planner.push_paths import evaluate_pushes
+from relotamp.planner.push_paths import cached_pushes
 from relotamp.planner.state import WorldState
 
 
@@ -67,10 +67,10 @@ class AxisSampledPrerelocation(PrerelocationOptimizer):
             goals = ctx.pushing_poses(obj, ctx.goal_poses[obj])  # (K, 3)
             kk = np.repeat(np.arange(K), C)
             cc = np.tile(np.arange(C), K)
-            p1 = evaluate_pushes(ctx, starts[kk], at_pre[cc, kk], state, np.full(K * C, obj), kk)
+            p1 = cached_pushes(ctx, starts[kk], at_pre[cc, kk], state, np.full(K * C, obj), kk, ctx.push_cache)
             bb, ll, c2 = (a.ravel() for a in np.meshgrid(np.arange(K), np.arange(K), np.arange(C), indexing="ij"))
             # P2 is swept with the object carried, so the object's own pose does not matter
-            p2 = evaluate_pushes(ctx, at_pre[c2, bb], goals[ll], state, np.full(len(bb), obj), bb)
+            p2 = cached_pushes(ctx, at_pre[c2, bb], goals[ll], state, np.full(len(bb), obj), bb, ctx.push_cache)
             tables = (poses, dist,
                       p1.free().reshape(K, C), p1.length.reshape(K, C), p1.word.reshape(K, C), p1.segments.reshape(K, C, 3),
                       p2.free().reshape(K, K, C), p2.length.reshape(K, K, C), p2.word.reshape(K, K, C), p2.segments.reshape(K, K, C, 3))

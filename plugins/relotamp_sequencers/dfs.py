@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from relotamp.interfaces import Sequencer
 from relotamp.planner.context import PlanningContext
-from relotamp.planner.ptgraph import EdgeCache, PTGraph
+from relotamp.planner.ptgraph import PTGraph
 from relotamp.planner.search import SearchOutcome, candidates, realize
 from relotamp.planner.state import WorldState
 
@@ -23,7 +23,6 @@ class DepthFirstSequencer(Sequencer):
         self.max_candidates_per_depth = max_candidates_per_depth
 
     def run(self, ctx: PlanningContext) -> SearchOutcome:
-        self._cache = EdgeCache()
         self._deepest: WorldState = ctx.start_state
         self._last_reason = ""
         actions = self._search(ctx, ctx.start_state)
@@ -42,7 +41,7 @@ class DepthFirstSequencer(Sequencer):
         if len(state.unarranged) < len(self._deepest.unarranged):
             self._deepest = state
         ctx.stats.dfs_nodes += 1
-        cands = candidates(ctx, state, PTGraph(ctx, state, self._cache))
+        cands = candidates(ctx, state, PTGraph(ctx, state))
         if self.max_candidates_per_depth is not None:
             cands = cands[: self.max_candidates_per_depth]
         if not cands:

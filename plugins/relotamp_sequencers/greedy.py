@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from relotamp.interfaces import Sequencer
 from relotamp.planner.context import PlanningContext
-from relotamp.planner.ptgraph import EdgeCache, PTGraph
+from relotamp.planner.ptgraph import PTGraph
 from relotamp.planner.search import SearchOutcome, candidates, realize
 
 
@@ -13,13 +13,12 @@ class GreedySequencer(Sequencer):
 
     def run(self, ctx: PlanningContext) -> SearchOutcome:
         state = ctx.start_state
-        cache = EdgeCache()
         actions = []
         while state.unarranged:
             if ctx.expired():
                 return _fail(ctx, state, "the time budget ran out")
             ctx.stats.dfs_nodes += 1
-            cands = candidates(ctx, state, PTGraph(ctx, state, cache))
+            cands = candidates(ctx, state, PTGraph(ctx, state))
             if not cands:
                 return _fail(ctx, state, "no push route or prerelocation exists for the remaining objects")
             step, why = realize(ctx, state, cands[0])

@@ -64,7 +64,7 @@ def run_one(source: str, method: str, budget: float, seed: int) -> dict[str, Any
         return record
     record["wall_time"] = time.monotonic() - t0
     stats = result.context.stats
-    record["search"] = {k: getattr(stats, k) for k in stats.__dataclass_fields__}
+    record["search"] = stats.model_dump()
     if result.success:
         m = result.plan.metrics
         record.update(status="success", pushing_length=m.pushing_length, path_length=m.path_length,
@@ -110,14 +110,31 @@ def summarise(records: list[dict[str, Any]]) -> list[Summary]:
     return out
 
 
-def run_benchmark(sets: list[str], methods: list[str], instances: range, budget: float, seed: int) -> Iterator[dict[str, Any]]:
-    for spec in sets:
-        for source in sources_for(spec, instances):
-            for method in methods:
-                record = run_one(source, method, budget, seed)
-                record["set"] = Path(spec).name
-                record["machine"] = machine()
-                yield record
+def _run_job(job: tuple[str, str, str, float, int]) -> dict[str, Any]:
+    set_name, source, method, budget, seed = job
+    record = run_one(source, method, budget, seed)
+    record["set"] = set_name
+    record["machine"] = machine()
+    return record
+
+
+def run_benchmark(sets: list[str], methods: list[str], instances: range, budget: float, seed: int,
+                  jobs: int = 1) -> Iterator[dict[str, Any]]:
+    """Yield one record per (instance, method); with `jobs` > 1 in worker processes (records
+    then arrive in completion order)."""
+    work = [(Path(spec).name, source, method, budget, seed)
+            for spec in sets for source in sources_for(spec, instances) for method in methods]
+    if jobs <= 1:
+        for job in work:
+            yield _run_job(job)
+        return
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
+        futures = [pool.submit(_run_job, job) for job in work]
+        for future in as_completed(futures):
+            yield future.result()
 
 
 def append_jsonl(path: Path, record: dict[str, Any]) -> None:

@@ -20,6 +20,7 @@ def bench_plan(
     budget: float = typer.Option(60.0, "--budget", help="seconds per run"),
     seed: int = typer.Option(0, "--seed"),
     output: Path | None = typer.Option(None, "--out", help="append one JSON record per run to this JSONL file"),
+    jobs: int = typer.Option(1, "--jobs", "-j", help="worker processes"),
 ) -> None:
     """Plan every instance with every method; print success rate, times and lengths."""
     from relotamp.bench.planning import append_jsonl, parse_range, run_benchmark, sources_for, summarise
@@ -33,7 +34,7 @@ def bench_plan(
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), TimeRemainingColumn())
     with Progress(*columns, console=err) as progress:
         bar = progress.add_task("planning", total=total)
-        for record in run_benchmark(sets, method_list, rng, budget, seed):
+        for record in run_benchmark(sets, method_list, rng, budget, seed, jobs=jobs):
             records.append(record)
             if output is not None:
                 append_jsonl(output, record)

@@ -16,6 +16,7 @@ from pydantic import ValidationError
 
 from relotamp.errors import InputError, Issue
 from relotamp.plan.model import PLAN_SCHEMA_VERSION, Plan
+from relotamp.validation_messages import issue_from_error
 
 _MESSAGES = {
     "extra_forbidden": f"unknown field (not part of plan schema version {PLAN_SCHEMA_VERSION}; "
@@ -39,34 +40,8 @@ def _reject_constant(name: str) -> float:
     raise _NonFinite(f"{name} is not allowed; plan numbers must be finite")
 
 
-def _format_loc(loc: tuple[Any, ...]) -> str:
-    """('actions', 2, 'segments', 0, 'start') -> 'actions[2].segments[0].start'."""
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            out += ("." if out else "") + str(part)
-    return out
-
-
 def _issue(err: dict[str, Any]) -> Issue:
-    # Drop pydantic's internal location parts (validator and union-branch names).
-    loc = tuple(
-        p
-        for p in err["loc"]
-        if not (
-            isinstance(p, str)
-            and (p.startswith(("function-", "tagged-union", "literal")) or "[" in p)
-        )
-    )
-    msg = _MESSAGES.get(err["type"], err["msg"])
-    for prefix in ("Value error, ", "Assertion failed, "):
-        if msg.startswith(prefix):
-            msg = msg[len(prefix) :]
-    if err["type"] != "missing" and "input" in err and not isinstance(err["input"], dict | list):
-        msg = f"{msg} (got {err['input']!r})"
-    return Issue(_format_loc(loc), msg)
+    return issue_from_error(err, _MESSAGES)
 
 
 def plan_from_document(data: Any, source: str) -> Plan:

@@ -64,6 +64,8 @@ class Action(_Model):
 
 
 class SearchStats(_Model):
+    """Search effort: counts, and seconds spent in graph builds, transits and optimisers."""
+
     graph_builds: int = 0
     edges_evaluated: int = 0
     edges_reused: int = 0
@@ -72,6 +74,9 @@ class SearchStats(_Model):
     transit_queries: int = 0
     transit_failures: int = 0
     optimizer_calls: int = 0
+    graph_time: float = 0.0
+    transit_time: float = 0.0
+    optimizer_time: float = 0.0
 
 
 class Metrics(_Model):

@@ -13,9 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from relotamp.geometry import ConvexPolygon, RobotFootprint, angle_distance
+from relotamp.geometry import ConvexPolygon, RobotFootprint, SweepChecker, angle_distance
+from pydantic import ConfigDict
+
+from relotamp.plan.model import SearchStats
 from relotamp.interfaces import MotionPrimitive, PathPiece, TransitPlanner, TransitQuery, TransitResult, sample_pieces
-from relotamp.planner.collision import path_blockers
 from relotamp.planner.state import WorldState
 from relotamp.task.model import Task
 
@@ -23,21 +25,10 @@ from relotamp.task.model import Task
 CHECK_SPACING = 0.01
 
 
-@dataclass
-class Stats:
-    """Search statistics reported in the plan's metadata."""
+class Stats(SearchStats):
+    """The search statistics while planning (mutable; frozen into the plan's metadata)."""
 
-    graph_builds: int = 0
-    edges_evaluated: int = 0
-    edges_reused: int = 0
-    dfs_nodes: int = 0
-    backtracks: int = 0
-    transit_queries: int = 0
-    transit_failures: int = 0
-    optimizer_calls: int = 0
-    graph_time: float = 0.0
-    transit_time: float = 0.0
-    optimizer_time: float = 0.0
+    model_config = ConfigDict(frozen=False, strict=True, extra="forbid", validate_assignment=False)
 
 
 @dataclass
@@ -78,9 +69,12 @@ class PlanningContext:
         self.start_state = WorldState(self.start_state.poses, self.start_state.robot, done)
         kmax = max(len(p.vertices) for p in self.polygons)
         self._kmax = kmax
-        # bounding radius of each object about its vertex mean (the collision broad phase)
-        self.radii = np.array([np.sqrt(((p.vertices - p.vertices.mean(0)) ** 2).sum(-1)).max() for p in self.polygons])
         self._vertex_memo: dict[bytes, np.ndarray] = {}
+        from relotamp.planner.push_paths import PushCache
+
+        self.push_cache = PushCache()
+        self._checker_memo: dict[bytes, SweepChecker] = {}
+        self._walls = SweepChecker(self.bounds, self.footprint, np.zeros((0, 4, 2)), self.margin)
 
     # --- time -------------------------------------------------------------------------
     def time_left(self) -> float:
@@ -139,18 +133,37 @@ class PlanningContext:
         return pairs
 
     # --- collision ------------------------------------------------------------------------
+    def checker(self, state: WorldState) -> SweepChecker:
+        """The exact checker of `state`: every object is an obstacle (memoised per state)."""
+        key = state.poses.tobytes()
+        cached = self._checker_memo.get(key)
+        if cached is None:
+            cached = SweepChecker(self.bounds, self.footprint, self.obstacle_vertices(state), self.margin)
+            if len(self._checker_memo) > 256:
+                self._checker_memo.clear()
+            self._checker_memo[key] = cached
+        return cached
+
     def sweep(
         self, samples: np.ndarray, state: WorldState, carried: int | None, face: int | None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """`(inside (E,), blocked (E, m))` for sampled robot paths (E, S, 3) in `state`.
-
-        The carried object's own column is always False."""
-        obstacles = self.obstacle_vertices(state)
-        cv = X_RO = None
-        if carried is not None:
-            cv = self.polygons[carried].vertices
-            X_RO = self.X_RO(carried, face)
-        inside, blocked = path_blockers(samples, self.robot_vertices, cv, X_RO, obstacles, self.radii, self.bounds, self.margin)
+        """`(inside (E,), blocked (E, m))` for sampled robot paths (E, S, 3) in `state`:
+        whole footprint (and carried object) in the room at every sample, and which objects
+        the sweep touches.  The carried object's own column is always False."""
+        E, S, _ = samples.shape
+        m = len(self.names)
+        inside = np.zeros(E, dtype=bool)
+        blocked = np.zeros((E, m), dtype=bool)
+        # cheap rejection first: a rear axle (a point of the footprint) outside the room
+        xmin, ymin, xmax, ymax = self.bounds
+        x, y = samples[..., 0], samples[..., 1]
+        kept = np.nonzero(~((x < xmin) | (x > xmax) | (y < ymin) | (y > ymax)).any(axis=1))[0]
+        if kept.size == 0:
+            return inside, blocked
+        flat = samples[kept].reshape(-1, 3)
+        poly = None if carried is None else self.polygons[carried]
+        inside[kept] = self._walls.poses_free(flat, poly, face).reshape(len(kept), S).all(axis=1)
+        blocked[kept] = self.checker(state).obstacles_hit(flat, poly, face).reshape(len(kept), S, m).any(axis=1)
         if carried is not None:
             blocked[:, carried] = False
         return inside, blocked
@@ -172,12 +185,10 @@ class PlanningContext:
 
     def robot_free_fn(self, state: WorldState):
         """collision_free(poses (N, 3)) for transit: footprint inside and touching no object."""
-        obstacles = self.obstacle_vertices(state)
+        checker = self.checker(state)
 
         def collision_free(poses: np.ndarray) -> np.ndarray:
-            poses = np.asarray(poses, dtype=float).reshape(-1, 1, 3)
-            inside, blocked = path_blockers(poses, self.robot_vertices, None, None, obstacles, self.radii, self.bounds, self.margin)
-            return inside & ~blocked.any(axis=1)
+            return checker.poses_free(np.asarray(poses, dtype=float).reshape(-1, 3))
 
         return collision_free
 

@@ -95,10 +95,7 @@ def plan_task(task: Task, registry: Registry | None = None, method: str | None =
     wall, cpu = time.monotonic() - wall0, time.process_time() - cpu0
     if not outcome.success:
         return PlanResult(False, None, outcome, None, preset, ctx)
-    s = ctx.stats
-    search = SearchStats(graph_builds=s.graph_builds, edges_evaluated=s.edges_evaluated, edges_reused=s.edges_reused,
-                         dfs_nodes=s.dfs_nodes, backtracks=s.backtracks, transit_queries=s.transit_queries,
-                         transit_failures=s.transit_failures, optimizer_calls=s.optimizer_calls)
+    search = SearchStats(**ctx.stats.model_dump())
     meta = PlanMeta(
         task_hash=task_hash(task), task_name=task.name, method=preset.id,
         components={slot: ComponentInfo(name=entry.name, version=entry.version) for slot, (_, entry) in built.items() if entry},

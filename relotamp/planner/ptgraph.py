@@ -6,21 +6,21 @@ object c is a Dubins push at rho_p with a at the bumper; it is feasible when the
 the carried object stay inside the workspace and hit no object other than a and c.  A path
 j -> b -> goal_j means that b blocks j's way and must be cleared first.
 
-Edges are cached by their end poses and carried face: when one object moves, only edges
-with an end at that object are new, and the other cached edges are re-checked against the
-moved object alone.
+Edges are cached by their end poses and carried face (`push_paths.PushCache`): when one
+object moves, only edges with an end at that object are new, and the other cached edges
+are re-checked against the moved object alone, and only where it comes near their sweep.
 """
 
 from __future__ import annotations
 
 import heapq
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from relotamp.planner.context import PlanningContext
-from relotamp.planner.push_paths import evaluate_pushes, resweep_against
+from relotamp.planner.push_paths import PushCache, cached_pushes
 from relotamp.planner.state import WorldState
 
 
@@ -43,31 +43,14 @@ class GraphPath:
     blockers: tuple[int, ...]  # objects whose vertices the route passes (to be cleared)
 
 
-@dataclass
-class _CachedEdge:
-    length: float
-    word: int
-    segs: np.ndarray
-    inside: bool
-    blocked: np.ndarray  # (m,) objects hit, for the obstacle poses below
-    obstacle_poses: np.ndarray  # (m, 3)
-
-
-@dataclass
-class EdgeCache:
-    """Edge evaluations shared by the graph builds of one planning run."""
-
-    entries: dict[bytes, _CachedEdge] = field(default_factory=dict)
-
-
 class PTGraph:
     """The PT-graph of one world state."""
 
-    def __init__(self, ctx: PlanningContext, state: WorldState, cache: EdgeCache | None = None):
+    def __init__(self, ctx: PlanningContext, state: WorldState, cache: PushCache | None = None):
         t0 = time.monotonic()
         self.ctx = ctx
         self.state = state
-        self.cache = cache if cache is not None else EdgeCache()
+        self.cache = cache if cache is not None else ctx.push_cache
         self.vertices: list[Vertex] = []
         poses = []
         for j in state.unarranged:
@@ -93,66 +76,22 @@ class PTGraph:
         obj = np.array([v.obj for v in self.vertices], dtype=int)
         goal = np.array([v.at_goal for v in self.vertices], dtype=bool)
         face = np.array([v.face for v in self.vertices], dtype=int)
+        # sources: start vertices; destinations: any vertex except the source object's starts
         src, dst = np.nonzero(~goal[:, None] & ~((obj[:, None] == obj[None, :]) & ~goal[None, :]))
         if src.size == 0:
             return
-        rounded = np.round(self.poses, 9)
-        keys = [
-            rounded[s].tobytes() + rounded[d].tobytes() + bytes((int(face[s]), int(obj[s]) % 256))
-            for s, d in zip(src.tolist(), dst.tolist(), strict=True)
-        ]
-        entries = [self.cache.entries.get(k) for k in keys]
-        fresh = np.array([i for i, e in enumerate(entries) if e is None], dtype=int)
-        if fresh.size:
-            batch = evaluate_pushes(ctx, self.poses[src[fresh]], self.poses[dst[fresh]], state, obj[src[fresh]], face[src[fresh]])
-            self.n_evaluated += fresh.size
-            for n, i in enumerate(fresh.tolist()):
-                entry = _CachedEdge(float(batch.length[n]), int(batch.word[n]), batch.segments[n], bool(batch.inside[n]),
-                                    batch.blocked[n], state.poses)
-                entries[i] = entry
-                self.cache.entries[keys[i]] = entry
-        is_fresh = np.zeros(len(entries), dtype=bool)
-        is_fresh[fresh] = True
-        reused = np.nonzero(~is_fresh)[0]
-        self.n_reused += reused.size
-        self._update_moved(reused, entries, src, obj, face)
-        for i, (s, d) in enumerate(zip(src.tolist(), dst.tolist(), strict=True)):
-            e = entries[i]
-            if not e.inside or not np.isfinite(e.length):
-                continue
-            hits = e.blocked
-            if hits.any():
-                hits = hits.copy()
-                hits[obj[s]] = hits[obj[d]] = False
-                if hits.any():
-                    continue
-            self._edges.setdefault(s, []).append((d, e.length, e.word, e.segs))
-
-    def _update_moved(self, reused, entries, src, obj, face) -> None:
-        """Re-check cached edges against the objects that moved since they were computed."""
-        ctx, state = self.ctx, self.state
-        by_obstacle: dict[int, list[int]] = {}
-        for i in reused.tolist():
-            e = entries[i]
-            if not e.inside or not np.isfinite(e.length):
-                continue
-            moved = np.nonzero(np.abs(e.obstacle_poses - state.poses).max(axis=1) > 1e-12)[0]
-            for b in moved.tolist():
-                by_obstacle.setdefault(b, []).append(i)
-        for b, idx in by_obstacle.items():
-            idx_a = np.array(idx)
-            s = src[idx_a]
-            hit = resweep_against(
-                ctx, self.poses[s], np.array([entries[i].word for i in idx]), np.array([entries[i].segs for i in idx]),
-                state, obj[s], face[s], b,
-            )
-            self.n_rechecked += len(idx)
-            for i, h in zip(idx, hit.tolist(), strict=True):
-                blocked = entries[i].blocked.copy()
-                blocked[b] = h
-                entries[i].blocked = blocked
-        for i in reused.tolist():
-            entries[i].obstacle_poses = state.poses
+        before = (self.cache.evaluated, self.cache.reused, self.cache.rechecked)
+        batch = cached_pushes(ctx, self.poses[src], self.poses[dst], state, obj[src], face[src], self.cache)
+        self.n_evaluated = self.cache.evaluated - before[0]
+        self.n_reused = self.cache.reused - before[1]
+        self.n_rechecked = self.cache.rechecked - before[2]
+        ignore = np.zeros(batch.blocked.shape, dtype=bool)
+        rows = np.arange(len(src))
+        ignore[rows, obj[src]] = True
+        ignore[rows, obj[dst]] = True
+        feasible = batch.free(ignore) & np.isfinite(batch.length)
+        for i in np.nonzero(feasible)[0].tolist():
+            self._edges.setdefault(int(src[i]), []).append((int(dst[i]), float(batch.length[i]), int(batch.word[i]), batch.segments[i]))
 
     # -----------------------------------------------------------------------------------
     def vertex_index(self, obj: int, at_goal: bool, face: int) -> int:

@@ -18,19 +18,9 @@ from ruamel.yaml.error import MarkedYAMLError
 from relotamp.errors import InputError, Issue, TaskFileError
 from relotamp.task.checks import task_issues
 from relotamp.task.model import Task
+from relotamp.validation_messages import field_loc, issue_from_error
 
 NATIVE_SUFFIXES = (".yaml", ".yml", ".json")
-
-
-def format_loc(loc: tuple[Any, ...]) -> str:
-    """('objects', 2, 'pose') -> 'objects[2].pose'."""
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            out += ("." if out else "") + str(part)
-    return out
 
 
 def _line_of(doc: Any, loc: tuple[Any, ...]) -> int | None:
@@ -59,17 +49,8 @@ _MESSAGES = {
 
 
 def _pydantic_issue(err: dict[str, Any], doc: Any, base_line: int | None) -> Issue:
-    loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith(("function-", "tagged-union"))))
-    # union branches add their type name to loc: drop non-field parts such as 'dict[str,str]'
-    loc = tuple(p for p in loc if not (isinstance(p, str) and ("[" in p or p.startswith("literal"))))
-    msg = _MESSAGES.get(err["type"], err["msg"])
-    for prefix in ("Value error, ", "Assertion failed, "):
-        if msg.startswith(prefix):
-            msg = msg[len(prefix):]
-    if err["type"] not in ("missing",) and "input" in err and not isinstance(err["input"], dict | list):
-        msg = f"{msg} (got {err['input']!r})"
-    line = _line_of(doc, loc) if doc is not None else None
-    return Issue(format_loc(loc), msg, line if line is not None else base_line)
+    line = _line_of(doc, field_loc(err["loc"])) if doc is not None else None
+    return issue_from_error(err, _MESSAGES, line if line is not None else base_line)
 
 
 def task_from_document(data: Any, source: str, doc: Any = None, base_line: int | None = None) -> Task:
