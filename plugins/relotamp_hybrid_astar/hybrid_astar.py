@@ -138,44 +138,62 @@ class _Grid:
         j = min(max(int(math.floor((y - self.ymin) / self.res)), 0), self.ny - 1)
         return i, j
 
-    def solve(self, goal_xy, free_cells) -> None:
-        """Dijkstra (8-connected) from the goal cell; `free_cells` are forced unblocked."""
+    def start_search(self, goal_cell, free_cells) -> None:
+        """Start a resumable 8-connected Dijkstra from the goal cell.
+
+        `free_cells` are forced unblocked.  Distances are settled on demand by `bound`, so
+        a query only pays for the part of the map its search looks at.
+        """
         blocked = self.blocked.copy()
         for c in free_cells:
             blocked[c] = False
-        nx, ny = self.nx, self.ny
-        dist = np.full(nx * ny, np.inf)
-        free = ~blocked.ravel()
-        gi, gj = goal_xy
-        g = gi * ny + gj
-        dist[g] = 0.0
+        # Flat arrays with a blocked border: neighbours are fixed offsets, no bounds tests.
+        w = self.ny + 2
+        free = np.zeros((self.nx + 2, w), dtype=bool)
+        free[1:-1, 1:-1] = ~blocked
+        self._w = w
+        self._free = free.ravel().tolist()
+        self._dist = [math.inf] * len(self._free)
+        self._done = [False] * len(self._free)
         r = self.res
-        diag = r * math.sqrt(2.0)
-        steps = (
-            (1, 0, r), (-1, 0, r), (0, 1, r), (0, -1, r),
-            (1, 1, diag), (1, -1, diag), (-1, 1, diag), (-1, -1, diag),
-        )  # fmt: skip
-        dl = dist.tolist()
-        fl = free.tolist()
-        heap = [(0.0, g)]
+        self._diag = d = r * math.sqrt(2.0)
+        self._steps = ((w, r), (-w, r), (1, r), (-1, r), (w + 1, d), (w - 1, d), (-w + 1, d), (-w - 1, d))
+        g = (goal_cell[0] + 1) * w + goal_cell[1] + 1
+        self._dist[g] = 0.0
+        self._heap = [(0.0, g)]
+
+    def distance(self, i: int, j: int) -> float:
+        """Grid distance (m) from cell (i, j)'s centre to the goal cell's; inf if cut off."""
+        k = (i + 1) * self._w + j + 1
+        done = self._done
+        if done[k]:
+            return self._dist[k]
+        heap, dist, free, steps = self._heap, self._dist, self._free, self._steps
         pop, push = heapq.heappop, heapq.heappush
         while heap:
-            d, k = pop(heap)
-            if d > dl[k]:
+            d, c = pop(heap)
+            if done[c]:
                 continue
-            i, j = divmod(k, ny)
-            for di, dj, w in steps:
-                ii, jj = i + di, j + dj
-                if 0 <= ii < nx and 0 <= jj < ny:
-                    kk = ii * ny + jj
-                    nd = d + w
-                    if fl[kk] and nd < dl[kk]:
-                        dl[kk] = nd
-                        push(heap, (nd, kk))
-        self.dist = np.array(dl).reshape(nx, ny)
-        # Lower-bound-ish metres from a pose to the goal: the pose and the goal may each be
-        # half a diagonal away from their cell centres.
-        self.bound = np.maximum(self.dist - diag, 0.0)
+            done[c] = True
+            for off, step in steps:
+                n = c + off
+                nd = d + step
+                if free[n] and nd < dist[n]:
+                    dist[n] = nd
+                    push(heap, (nd, n))
+            if c == k:
+                break
+        return dist[k] if done[k] else math.inf
+
+    def bound(self, x: float, y: float) -> float:
+        """Near-lower bound (m) on a collision-free path from (x, y) to the goal.
+
+        The grid distance less one cell diagonal: the pose and the goal may each lie half a
+        diagonal away from their cell centres.
+        """
+        i = min(max(int(math.floor((x - self.xmin) / self.res)), 0), self.nx - 1)
+        j = min(max(int(math.floor((y - self.ymin) / self.res)), 0), self.ny - 1)
+        return max(self.distance(i, j) - self._diag, 0.0)
 
 
 class HybridAStar(TransitPlanner):
@@ -206,9 +224,10 @@ class HybridAStar(TransitPlanner):
         Cost (metres-equivalent) added at each gear change.
     steer_penalty : float >= 0, default 0.05
         Cost per metre of arc times |steering level|, which prefers straight motion.
-    heuristic_weight : float >= 1, default 1.5
-        Weight on the heuristic (1 = A*; the cost of a found path is then within this
-        factor of the lattice optimum for an admissible heuristic).
+    heuristic_weight : float >= 1, default 3.0
+        Weight on the heuristic (1 = plain A*).  Larger weights expand far fewer nodes; in
+        the rooms measured the paths did not get longer up to 3, because the Reeds-Shepp
+        shots and the shortcut pass straighten the end of the greedier search.
     max_expansions : int >= 1, default 20000
         Expansion budget per query.
     analytic_expansion_every : int >= 1, default 3
@@ -227,9 +246,11 @@ class HybridAStar(TransitPlanner):
         After a path is found, replace its tail by a cheaper collision-free Reeds-Shepp
         shot from an earlier node where one exists.
 
-    Measured on the ReloPush-BOSS 8-object room (4 x 5.2 m, 8 squares, 520 queries from
-    the robot start to a point 5 cm behind every pushing pose): median ~27 ms, mean ~67 ms
-    per query with the defaults (about 40 % of it in `collision_free`).
+    Measured with the defaults (one core, a numpy separating-axis `collision_free` taking
+    ~40 % of the time): 4 x 5.2 m room with 13 random 0.15 m squares, 600 random queries:
+    median ~10 ms, mean ~20 ms, 90th percentile ~40 ms; the ReloPush-BOSS 8-object room,
+    520 queries from the robot start to 5 cm behind every pushing pose: median ~21 ms,
+    mean ~33 ms, 90th percentile ~64 ms, worst ~0.55 s.
     """
 
     def __init__(
@@ -241,7 +262,7 @@ class HybridAStar(TransitPlanner):
         reverse_penalty: float = 2.0,
         direction_change_penalty: float = 0.5,
         steer_penalty: float = 0.05,
-        heuristic_weight: float = 1.5,
+        heuristic_weight: float = 3.0,
         max_expansions: int = 20000,
         analytic_expansion_every: int = 3,
         motion_check_spacing: float = 0.02,
@@ -332,6 +353,8 @@ class _Search:
         if not res > 0 or not math.isfinite(res):
             raise ValueError(f"query.resolution must be positive, got {query.resolution!r}")
         self.radius, self.res = radius, res
+        budget = query.expansion_budget
+        self.max_expansions = cfg.max_expansions if budget is None else max(1, min(cfg.max_expansions, int(budget)))
         self.start = np.asarray(query.start, dtype=float).reshape(3).copy()
         self.goal = np.asarray(query.goal, dtype=float).reshape(3).copy()
         self.step = float(cfg.step) if cfg.step is not None else 3.0 * res
@@ -491,8 +514,8 @@ class _Search:
         self.grid = _Grid(self.q, self.res, cfg.grid_clearance)
         start_cell = self.grid.cell(self.start[0], self.start[1])
         goal_cell = self.grid.cell(self.goal[0], self.goal[1])
-        self.grid.solve(goal_cell, (start_cell, goal_cell))
-        if not math.isfinite(self.grid.dist[start_cell]):
+        self.grid.start_search(goal_cell, (start_cell, goal_cell))
+        if not math.isfinite(self.grid.distance(*start_cell)):
             return False, (), "no path exists in the search space"
         if self._timed_out():
             return False, (), "time budget exhausted"
@@ -505,9 +528,8 @@ class _Search:
         goal = self.goal
         gx, gy = float(goal[0]), float(goal[1])
         radius = self.radius
-        bound = self.grid.bound
-        gxmin, gymin, gres = self.grid.xmin, self.grid.ymin, self.grid.res
-        gnx, gny = self.grid.nx, self.grid.ny
+        grid_h = self.grid.bound
+        gxmin, gymin = self.grid.xmin, self.grid.ymin
         cell, dth, bins = self.cell, self.dtheta, cfg.heading_bins
         p_curv, p_gear, p_rate = self.p_curv, self.p_gear, self.p_rate.tolist()
         n_min = self.n_min
@@ -522,11 +544,6 @@ class _Search:
                 int(math.floor((y - gymin) / cell)),
                 int(round(_wrap(th) / dth)) % bins,
             )
-
-        def grid_h(x, y):
-            i = min(max(int(math.floor((x - gxmin) / gres)), 0), gnx - 1)
-            j = min(max(int(math.floor((y - gymin) / gres)), 0), gny - 1)
-            return float(bound[i, j])
 
         # Nodes: flat lists indexed by node id.  The Reeds-Shepp part of the heuristic is
         # evaluated lazily, when a node first reaches the top of the open list (its queue key
@@ -560,8 +577,8 @@ class _Search:
                     counter += 1
                     push(heap, (f_new, counter, node))
                     continue
-            if self.expansions >= cfg.max_expansions:
-                return False, (), f"expansion budget ({cfg.max_expansions}) exhausted"
+            if self.expansions >= self.max_expansions:
+                return False, (), f"expansion budget ({self.max_expansions}) exhausted"
             closed.add(key)
             self.expansions += 1
 

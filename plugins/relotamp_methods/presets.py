@@ -5,7 +5,14 @@ from __future__ import annotations
 
 from relotamp.planner.presets import MethodPreset
 
-COMMON = {"primitive": "dubins", "transit_planner": "hybrid-astar", "clearing": "straight-line"}
+COMMON = {
+    "primitive": "dubins",
+    "transit_planner": "hybrid-astar",
+    "clearing": "straight-line",
+    # Inside a search most failed transits are to pushing poses the car cannot reach at all;
+    # a tighter expansion budget lets the search move on (measured on the BOSS m=8 set).
+    "options": {"hybrid-astar": {"max_expansions": 4000}},
+}
 
 PRESETS = [
     MethodPreset(

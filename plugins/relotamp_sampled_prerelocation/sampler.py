@@ -71,7 +71,11 @@ class AxisSampledPrerelocation(PrerelocationOptimizer):
             bb, ll, c2 = (a.ravel() for a in np.meshgrid(np.arange(K), np.arange(K), np.arange(C), indexing="ij"))
             # P2 is swept with the object carried, so the object's own pose does not matter
             p2 = cached_pushes(ctx, at_pre[c2, bb], goals[ll], state, np.full(len(bb), obj), bb, ctx.push_cache)
-            tables = (poses, dist,
+            # a departure face needs room behind it for the robot to drive in; the object
+            # itself (then at o_pre, in front of the robot) is taken out of the room for this
+            away = state.with_object(obj, np.array([-1e3, -1e3, 0.0]))
+            depart_ok = ctx.approachable(at_pre.reshape(-1, 3), away).reshape(C, K)
+            tables = (poses, dist, depart_ok,
                       p1.free().reshape(K, C), p1.length.reshape(K, C), p1.word.reshape(K, C), p1.segments.reshape(K, C, 3),
                       p2.free().reshape(K, K, C), p2.length.reshape(K, K, C), p2.word.reshape(K, K, C), p2.segments.reshape(K, K, C, 3))
         self._memo_key, self._memo = key, tables
@@ -83,13 +87,13 @@ class AxisSampledPrerelocation(PrerelocationOptimizer):
         tables = self._tables(ctx, state, j)
         if tables is None:
             return self._fail("no free pose along the push axes", t0)
-        poses, dist, free1, len1, word1, seg1, free2, len2, word2, seg2 = tables
+        poses, dist, depart_ok, free1, len1, word1, seg1, free2, len2, word2, seg2 = tables
         pairs = set(ctx.goal_face_pairs(j))
         best = []
         for b in range(ctx.polygons[j].num_faces):
             if b == k or (b, g) not in pairs:
                 continue
-            ok = free1[k] & free2[b, g]
+            ok = free1[k] & free2[b, g] & depart_ok[:, b]
             for i in np.nonzero(ok)[0].tolist():
                 best.append((float(len1[k, i] + len2[b, g, i]), float(dist[i]), b, i))
         if not best:

@@ -28,6 +28,9 @@ class TransitQuery:
     resolution: float
     collision_free: Callable[[np.ndarray], np.ndarray]
     obstacle_polygons: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 2)))
+    #: optional cap on search effort for this query (planners apply the smaller of it and
+    #: their own budget; planners without a notion of expansions may ignore it)
+    expansion_budget: int | None = None
 
 
 @dataclass(frozen=True)

@@ -74,6 +74,7 @@ class PlanningContext:
 
         self.push_cache = PushCache()
         self._checker_memo: dict[bytes, SweepChecker] = {}
+        self._transit_memo: dict[bytes, TransitResult] = {}
         self._walls = SweepChecker(self.bounds, self.footprint, np.zeros((0, 4, 2)), self.margin)
 
     # --- time -------------------------------------------------------------------------
@@ -183,6 +184,28 @@ class PlanningContext:
             return False, "hits " + ", ".join(self.names[i] for i in np.nonzero(blocked)[0])
         return True, ""
 
+    #: how far the robot must be able to back off a pushing pose for it to count as
+    #: approachable (about one transit step)
+    APPROACH_LENGTH = 0.3
+
+    def approachable(self, poses: np.ndarray, state: WorldState) -> np.ndarray:
+        """(N,) can the robot drive into each pushing pose (N, 3)?  The last motion into a
+        pushing pose is forward (the object is right at the bumper), so some straight or
+        full-lock arc of `APPROACH_LENGTH` behind it must be free.  Pushing poses with a
+        wall or an object right behind fail this at once instead of exhausting the transit
+        planner's budget."""
+        from relotamp.interfaces import integrate_pieces
+
+        poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+        n = int(np.ceil(self.APPROACH_LENGTH / self.graph_spacing)) + 1
+        back = -np.linspace(0.0, self.APPROACH_LENGTH, n)
+        free = np.zeros(len(poses), dtype=bool)
+        checker = self.checker(state)
+        for k in (0.0, 1.0 / self.rho_transit, -1.0 / self.rho_transit):
+            samples = integrate_pieces(poses[:, None, :], np.full((1, n), k), back[None, :])
+            free |= checker.poses_free(samples.reshape(-1, 3)).reshape(len(poses), n).all(axis=1)
+        return free
+
     def robot_free_fn(self, state: WorldState):
         """collision_free(poses (N, 3)) for transit: footprint inside and touching no object."""
         checker = self.checker(state)
@@ -192,16 +215,42 @@ class PlanningContext:
 
         return collision_free
 
+    #: expansions of the reverse-time probe that detects enclosed goals
+    PROBE_EXPANSIONS = 300
+
+    def _enclosed_probe(self, query: TransitQuery) -> TransitResult | None:
+        """A short search from the goal back to the start (paths are reversible with the
+        gears flipped).  When it runs out of states, the goal sits in a pocket the robot
+        cannot get into (e.g. a pushing pose with a wall right behind the robot); saying so
+        at once saves the forward search its whole budget.  None when inconclusive."""
+        from dataclasses import replace
+
+        probe = self.transit_planner.plan(
+            replace(query, start=query.goal, goal=query.start, expansion_budget=self.PROBE_EXPANSIONS), deadline=self.deadline
+        )
+        if not probe.success and probe.reason == "no path exists in the search space":
+            return TransitResult(False, reason="the pose is enclosed: no way out of it (and so none in)",
+                                 expansions=probe.expansions, wall_time=probe.wall_time)
+        return None
+
     # --- transit ----------------------------------------------------------------------------
     def transit(self, start: np.ndarray, goal: np.ndarray, state: WorldState) -> TransitResult:
         """Plan a transit in `state`, counting it in the statistics."""
+        key = state.poses.round(9).tobytes() + np.round(np.concatenate([start, goal]), 9).tobytes()
+        cached = self._transit_memo.get(key)
+        if cached is not None:  # the same query in the same world: same answer
+            return cached
         t0 = time.monotonic()
         query = TransitQuery(
             start=np.asarray(start, float), goal=np.asarray(goal, float), radius=self.rho_transit, bounds=self.bounds,
             resolution=self.resolution, collision_free=self.robot_free_fn(state), obstacle_polygons=self.obstacle_vertices(state),
         )
-        result = self.transit_planner.plan(query, deadline=self.deadline)
+        result = self._enclosed_probe(query)
+        if result is None:
+            result = self.transit_planner.plan(query, deadline=self.deadline)
         self.stats.transit_queries += 1
         self.stats.transit_failures += not result.success
         self.stats.transit_time += time.monotonic() - t0
+        if "time budget" not in result.reason:
+            self._transit_memo[key] = result  # not time-outs: those may succeed with more time
         return result

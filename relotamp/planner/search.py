@@ -101,6 +101,8 @@ def _transit_to(ctx: PlanningContext, state: WorldState, goal: np.ndarray) -> tu
     start = state.robot
     if np.abs(start - goal).max() < 1e-9:
         return [], ""
+    if not ctx.approachable(goal[None], state)[0]:
+        return [], "robot cannot reach the pushing pose: no room behind it to drive in"
     result = ctx.transit(start, goal, state)
     if not result.success:
         return [], f"robot cannot reach the pushing pose: {result.reason}"
