@@ -511,7 +511,11 @@ class _Search:
             if pieces is not None:
                 return True, pieces, ""
 
-        self.grid = _Grid(self.q, self.res, cfg.grid_clearance)
+        clearance = cfg.grid_clearance
+        if self.q.footprint is not None:  # the axle is at least min(LB, w/2) from anything
+            rear, _, width = self.q.footprint
+            clearance = min(clearance, rear, width / 2)
+        self.grid = _Grid(self.q, self.res, clearance)
         start_cell = self.grid.cell(self.start[0], self.start[1])
         goal_cell = self.grid.cell(self.goal[0], self.goal[1])
         self.grid.start_search(goal_cell, (start_cell, goal_cell))

@@ -67,3 +67,42 @@ def bench_primitives(
         raise InputError(f"--sizes {sizes!r}: expected comma-separated integers") from None
     prim = default_registry().create("motion_primitive", primitive)
     out.print(format_rows(benchmark_primitive(prim, sizes=size_list)), highlight=False)
+
+
+@reports_errors
+def bench_graph(
+    task_file: str = typer.Argument(..., metavar="TASK", help="task file, or FILE.txt#N"),
+    repeats: int = typer.Option(5, "--repeats", help="best of this many builds"),
+) -> None:
+    """Time one batched PT-graph build, and the incremental rebuild after one object moves."""
+    import time
+
+    import numpy as np
+
+    from relotamp.planner.planner import build_context
+    from relotamp.planner.ptgraph import PTGraph
+    from relotamp.planner.push_paths import PushCache
+    from relotamp.task.loader import load_task
+
+    task = load_task(task_file)
+    ctx = build_context(task)
+    state = ctx.start_state
+    full, incremental = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        graph = PTGraph(ctx, state, PushCache())
+        full.append(time.perf_counter() - t0)
+        cache = graph.cache
+        j = state.unarranged[0]
+        moved = state.with_object(j, state.poses[j] + np.array([0.2, 0.0, 0.0]), arranged=False)
+        t0 = time.perf_counter()
+        inc = PTGraph(ctx, moved, cache)
+        incremental.append(time.perf_counter() - t0)
+    table = Table(title=f"PT-graph of {task_file}")
+    for col in ("build", "best (ms)", "median (ms)", "edges evaluated", "re-checked", "reused", "feasible edges"):
+        table.add_column(col)
+    table.add_row("full", f"{1e3 * min(full):.1f}", f"{1e3 * float(np.median(full)):.1f}", str(graph.n_evaluated), "0", "0",
+                  str(graph.n_edges()))
+    table.add_row(f"after moving {ctx.names[j]} 0.2 m", f"{1e3 * min(incremental):.1f}", f"{1e3 * float(np.median(incremental)):.1f}",
+                  str(inc.n_evaluated), str(inc.n_rechecked), str(inc.n_reused), str(inc.n_edges()))
+    out.print(table)

@@ -31,6 +31,9 @@ class TransitQuery:
     #: optional cap on search effort for this query (planners apply the smaller of it and
     #: their own budget; planners without a notion of expansions may ignore it)
     expansion_budget: int | None = None
+    #: the robot footprint (rear LB, front LF, width) in metres, for planners that bound
+    #: clearances by it; None when unknown
+    footprint: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True)

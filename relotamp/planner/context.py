@@ -244,6 +244,7 @@ class PlanningContext:
         query = TransitQuery(
             start=np.asarray(start, float), goal=np.asarray(goal, float), radius=self.rho_transit, bounds=self.bounds,
             resolution=self.resolution, collision_free=self.robot_free_fn(state), obstacle_polygons=self.obstacle_vertices(state),
+            footprint=(self.footprint.rear, self.footprint.front, self.footprint.width),
         )
         result = self._enclosed_probe(query)
         if result is None:

@@ -68,10 +68,15 @@ def _instantiate(registry: Registry, slot: str, name: str | None, preset: Method
     return component, entry
 
 
-def plan_task(task: Task, registry: Registry | None = None, method: str | None = None, budget: float | None = None,
-              seed: int | None = None, components: dict[str, str | None] | None = None,
-              options: dict[str, dict[str, Any]] | None = None, verify: bool = True) -> PlanResult:
-    """Plan `task`; raises `InputError` for bad method/component names or options."""
+def build_context(task: Task, registry: Registry | None = None, method: str | None = None, budget: float | None = None,
+                  seed: int | None = None, components: dict[str, str | None] | None = None,
+                  options: dict[str, dict[str, Any]] | None = None):
+    """The planning context, the resolved preset and the component entries for a task."""
+    ctx, _, _ = _context(task, registry, method, budget, seed, components, options)
+    return ctx
+
+
+def _context(task, registry, method, budget, seed, components, options):
     if registry is None:
         from relotamp.plugin_manager import default_registry
 
@@ -85,12 +90,20 @@ def plan_task(task: Task, registry: Registry | None = None, method: str | None =
     if budget <= 0:
         raise InputError(f"the budget must be positive, got {budget}")
     seed = task.planner.seed if seed is None else seed
-    wall0, cpu0 = time.monotonic(), time.process_time()
     ctx = PlanningContext(
         task=task, primitive=built["primitive"][0], transit_planner=built["transit_planner"][0],
-        clearing=built["clearing"][0], prerelocation=built["optimizer"][0], deadline=wall0 + budget, seed=seed,
+        clearing=built["clearing"][0], prerelocation=built["optimizer"][0], deadline=time.monotonic() + budget, seed=seed,
         params={"primitive_name": preset.primitive, "transit_planner_name": preset.transit_planner},
     )
+    return ctx, preset, built
+
+
+def plan_task(task: Task, registry: Registry | None = None, method: str | None = None, budget: float | None = None,
+              seed: int | None = None, components: dict[str, str | None] | None = None,
+              options: dict[str, dict[str, Any]] | None = None, verify: bool = True) -> PlanResult:
+    """Plan `task`; raises `InputError` for bad method/component names or options."""
+    wall0, cpu0 = time.monotonic(), time.process_time()
+    ctx, preset, built = _context(task, registry, method, budget, seed, components, options)
     outcome = built["sequencer"][0].run(ctx)
     wall, cpu = time.monotonic() - wall0, time.process_time() - cpu0
     if not outcome.success:
@@ -99,7 +112,7 @@ def plan_task(task: Task, registry: Registry | None = None, method: str | None =
     meta = PlanMeta(
         task_hash=task_hash(task), task_name=task.name, method=preset.id,
         components={slot: ComponentInfo(name=entry.name, version=entry.version) for slot, (_, entry) in built.items() if entry},
-        parameters={k: v for k, v in preset.options.items()}, seed=seed, wall_time=wall, cpu_time=cpu,
+        parameters={k: v for k, v in preset.options.items()}, seed=ctx.seed, wall_time=wall, cpu_time=cpu,
         relotamp_version=__version__, optimizer_records=ctx.optimizer_records,
     )
     plan = Plan(robot_start=pose2(ctx.start_state.robot), actions=outcome.actions,
