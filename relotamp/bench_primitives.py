@@ -147,9 +147,7 @@ def format_rows(rows: list[dict[str, Any]]) -> str:
                 "-" if ratio is None else f"{ratio:.3f}",
             )
         )
-    widths = [
-        max(len(h), *(len(b[i]) for b in body)) if body else len(h) for i, h in enumerate(header)
-    ]
+    widths = [max(len(h), *(len(b[i]) for b in body)) if body else len(h) for i, h in enumerate(header)]
 
     def line(cells):
         first = cells[0].ljust(widths[0])

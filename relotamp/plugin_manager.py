@@ -130,8 +130,7 @@ def load_plugins(
                 raise
             except Exception as exc:  # noqa: BLE001
                 _fail(
-                    f"relotamp plugin '{impl.plugin_name}' failed in {hook_name}: "
-                    f"{type(exc).__name__}: {exc}",
+                    f"relotamp plugin '{impl.plugin_name}' failed in {hook_name}: {type(exc).__name__}: {exc}",
                     strict,
                     result.failures,
                     exc,

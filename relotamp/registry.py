@@ -48,9 +48,7 @@ class Registry:
             return self._entries[(kind, name)]
         except KeyError:
             available = ", ".join(self.names(kind)) or "none installed"
-            raise UnknownComponentError(
-                f"no {kind.replace('_', ' ')} named '{name}'; available: {available}"
-            ) from None
+            raise UnknownComponentError(f"no {kind.replace('_', ' ')} named '{name}'; available: {available}") from None
 
     def create(self, kind: str, name: str, **options: Any) -> Any:
         return self.get(kind, name).create(**options)

@@ -148,9 +148,7 @@ def test_never_nan_over_wide_ranges():
     for scale, r in ((1e-6, 1e-3), (1.0, 1e3), (1e6, 1e-3), (1e6, 1e6)):
         A = np.column_stack([rng.uniform(-scale, scale, (n, 2)), rng.uniform(-1e3, 1e3, n)])
         B = A.copy()
-        B[: n // 2] = np.column_stack(
-            [rng.uniform(-scale, scale, (n // 2, 2)), rng.uniform(-1e3, 1e3, n // 2)]
-        )
+        B[: n // 2] = np.column_stack([rng.uniform(-scale, scale, (n // 2, 2)), rng.uniform(-1e3, 1e3, n // 2)])
         B[n // 2 :: 2, :2] += rng.normal(0.0, 1e-12 * scale, (len(B[n // 2 :: 2]), 2))
         res = DUB.shortest(A, B, r)
         assert np.isfinite(res.length).all() and np.isfinite(res.segments).all()
@@ -181,9 +179,7 @@ def test_single_pose_broadcasting():
     assert one.length.shape == (1,) and one.segments.shape == (1, 3)
     assert one.length[0] == pytest.approx(full.length[7], abs=1e-12)
     fan = DUB.shortest(A[7], B, R)
-    np.testing.assert_allclose(
-        fan.length, DUB.shortest(np.repeat(A[7:8], 50, axis=0), B, R).length, atol=1e-12
-    )
+    np.testing.assert_allclose(fan.length, DUB.shortest(np.repeat(A[7:8], 50, axis=0), B, R).length, atol=1e-12)
     fan_in = DUB.shortest(A, B[3], R)
     assert fan_in.length.shape == (50,)
     L, seg = DUB.word_length(list(A[2]), B[2], "LSL", R)
@@ -229,9 +225,7 @@ def test_same_position_different_heading():
     # turning in place by pi: RLR (tie with LRL broken towards the lower code), 7 pi / 3 r
     assert res.length[2] == pytest.approx(7 * math.pi / 3 * R, abs=1e-12)
     assert res.word[2] == RLR
-    np.testing.assert_allclose(
-        res.segments[2], [math.pi / 3 * R, 5 * math.pi / 3 * R, math.pi / 3 * R]
-    )
+    np.testing.assert_allclose(res.segments[2], [math.pi / 3 * R, 5 * math.pi / 3 * R, math.pi / 3 * R])
     # mirror symmetry: +-0.5 rad give the same length
     assert res.length[0] == pytest.approx(res.length[1], abs=1e-12)
 
@@ -306,9 +300,7 @@ def test_ccc_tangency():
     for w in (RLR, LRL):
         L, seg = DUB.word_length(A, B, w, R)
         assert L[0] == pytest.approx(2 * math.pi * R, abs=1e-9)
-        np.testing.assert_allclose(
-            seg[0], [math.pi / 2 * R, math.pi * R, math.pi / 2 * R], atol=1e-6
-        )
+        np.testing.assert_allclose(seg[0], [math.pi / 2 * R, math.pi * R, math.pi / 2 * R], atol=1e-6)
         assert np.isinf(DUB.word_length(A, B + [1e-6, 0, 0], w, R)[0][0])
         assert np.isfinite(DUB.word_length(A, B - [1e-6, 0, 0], w, R)[0][0])
     assert DUB.shortest(A, B, R).length[0] == pytest.approx(4 * R, abs=1e-12)

@@ -56,9 +56,7 @@ def pose_array(n_min: int = 1, n_max: int = 8):
 @st.composite
 def convex_polygons(draw, max_size: float = 1.0) -> ConvexPolygon:
     """Random strictly convex polygons with the origin at their centroid."""
-    pts = draw(
-        st.lists(st.tuples(st.floats(-1.0, 1.0), st.floats(-1.0, 1.0)), min_size=3, max_size=9)
-    )
+    pts = draw(st.lists(st.tuples(st.floats(-1.0, 1.0), st.floats(-1.0, 1.0)), min_size=3, max_size=9))
     hull = shapely.MultiPoint(pts).convex_hull
     assume(isinstance(hull, Polygon) and hull.area > 0.05)
     v = np.asarray(hull.exterior.coords)[:-1] * max_size
@@ -72,9 +70,9 @@ def convex_polygons(draw, max_size: float = 1.0) -> ConvexPolygon:
         raise
 
 
-regular_polygons = st.builds(
-    ConvexPolygon.regular, st.integers(3, 8), st.floats(0.05, 0.5)
-) | st.builds(ConvexPolygon.rectangle, st.floats(0.05, 0.6), st.floats(0.05, 0.6))
+regular_polygons = st.builds(ConvexPolygon.regular, st.integers(3, 8), st.floats(0.05, 0.5)) | st.builds(
+    ConvexPolygon.rectangle, st.floats(0.05, 0.6), st.floats(0.05, 0.6)
+)
 
 
 def shapely_polys(P: np.ndarray) -> list[Polygon]:
@@ -321,9 +319,7 @@ def test_polygons_overlap_matches_shapely(pa, pb, XA, XB, margin):
                 assert got[i, j] == expected, (i, j, sa[i].distance(sb[j]))
     # paired variant and distance agree with the pairwise one
     n = min(len(A), len(B))
-    np.testing.assert_array_equal(
-        polygons_overlap_paired(A[:n], B[:n], margin), got[np.arange(n), np.arange(n)]
-    )
+    np.testing.assert_array_equal(polygons_overlap_paired(A[:n], B[:n], margin), got[np.arange(n), np.arange(n)])
     dist = polygon_distance_paired(A[:n], B[:n])
     np.testing.assert_allclose(dist, [sa[k].distance(sb[k]) for k in range(n)], atol=1e-9)
 

@@ -69,7 +69,9 @@ def test_third_party_distribution_is_discovered(site):
 
 
 def test_broken_plugin_warns_and_the_rest_still_loads(site):
-    install_distribution(site, "throwaway-broken", {"throwaway_broken": "raise RuntimeError('boom')\n"}, {"broken": "throwaway_broken"})
+    install_distribution(
+        site, "throwaway-broken", {"throwaway_broken": "raise RuntimeError('boom')\n"}, {"broken": "throwaway_broken"}
+    )
     with pytest.warns(PluginLoadWarning, match=r"plugin 'broken' \(throwaway-broken 1.2.3.*RuntimeError: boom"):
         loaded = load_plugins()
     assert "dubins" in loaded.registry.names("motion_primitive")
@@ -78,7 +80,9 @@ def test_broken_plugin_warns_and_the_rest_still_loads(site):
 
 
 def test_strict_mode_turns_a_broken_plugin_into_an_error(site, monkeypatch):
-    install_distribution(site, "throwaway-broken", {"throwaway_broken": "import not_a_module_xyz\n"}, {"broken": "throwaway_broken"})
+    install_distribution(
+        site, "throwaway-broken", {"throwaway_broken": "import not_a_module_xyz\n"}, {"broken": "throwaway_broken"}
+    )
     monkeypatch.setenv("RELOTAMP_STRICT_PLUGINS", "1")
     with pytest.raises(PluginError, match="not_a_module_xyz.*strict mode"):
         load_plugins()
@@ -87,11 +91,15 @@ def test_strict_mode_turns_a_broken_plugin_into_an_error(site, monkeypatch):
 
 
 def test_duplicate_name_names_both_providers(site):
-    install_distribution(site, "throwaway-dup", {"throwaway_dup": GOOD.replace("my-primitive", "dubins")}, {"dup": "throwaway_dup"})
+    install_distribution(
+        site, "throwaway-dup", {"throwaway_dup": GOOD.replace("my-primitive", "dubins")}, {"dup": "throwaway_dup"}
+    )
     with pytest.raises(DuplicateComponentError) as info:
         load_plugins()
     text = str(info.value)
-    assert "motion_primitive 'dubins'" in text and "'dubins' (relotamp" in text and "'dup' (throwaway-dup 1.2.3)" in text
+    assert (
+        "motion_primitive 'dubins'" in text and "'dubins' (relotamp" in text and "'dup' (throwaway-dup 1.2.3)" in text
+    )
 
 
 def test_misspelt_hook_is_reported(site):

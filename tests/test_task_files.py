@@ -7,8 +7,9 @@ import math
 import pytest
 from cli_helpers import run_cli
 from conftest import DATA, EXAMPLES
+from pydantic import ValidationError
 
-from relotamp.errors import TaskFileError
+from relotamp.errors import InputError, TaskFileError
 from relotamp.task.loader import load_task
 from relotamp.task.model import Task
 
@@ -38,15 +39,19 @@ def test_steering_limits_derive_turning_radii():
     assert task.resolved_assignment() == {"b1": "g"}  # by order: no goal named b1
 
 
-@pytest.mark.parametrize("text,expected", [("90 deg", math.pi / 2), ("-45deg", -math.pi / 4), ("1.5 rad", 1.5), ("0.25", 0.25)])
+@pytest.mark.parametrize(
+    "text,expected", [("90 deg", math.pi / 2), ("-45deg", -math.pi / 4), ("1.5 rad", 1.5), ("0.25", 0.25)]
+)
 def test_angle_strings(text, expected):
-    task = Task.model_validate({"objects": [{"name": "b1", "pose": [1, 2, text]}], "goals": [{"name": "b1", "pose": [1, 3]}]})
+    task = Task.model_validate(
+        {"objects": [{"name": "b1", "pose": [1, 2, text]}], "goals": [{"name": "b1", "pose": [1, 3]}]}
+    )
     assert task.objects[0].pose.theta == pytest.approx(expected)
 
 
 def test_task_is_frozen():
     task = load_task(EXAMPLES / "tasks" / "three_blocks.yaml")
-    with pytest.raises(Exception):
+    with pytest.raises(ValidationError, match="frozen"):
         task.name = "x"  # type: ignore[misc]
 
 
@@ -128,6 +133,6 @@ def test_missing_file_is_an_input_error():
 
 
 def test_unknown_suffix_is_named():
-    with pytest.raises(Exception) as info:
+    with pytest.raises(InputError) as info:
         load_task(MALFORMED.parent / "nothing.xyz")
     assert "no such file" in str(info.value) or "unknown task file type" in str(info.value)

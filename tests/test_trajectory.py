@@ -123,9 +123,7 @@ def test_csv_text():
     assert text.splitlines()[0] == "s,x,y,theta,gear,pushing"
     header, cols, pushing = read_csv(text)
     assert tuple(header) == CSV_HEADER
-    assert (cols["s"][0], cols["x"][0], cols["y"][0], cols["theta"][0]) == pytest.approx(
-        (0.0, 2.0, 0.8, HALF_PI)
-    )
+    assert (cols["s"][0], cols["x"][0], cols["y"][0], cols["theta"][0]) == pytest.approx((0.0, 2.0, 0.8, HALF_PI))
     assert set(cols["gear"]) == {1.0}
     assert pushing[0] == "" and pushing[-1] == "A"
     assert np.diff(cols["s"]).max() <= 0.01 + 1e-9
@@ -156,16 +154,12 @@ def test_export_command_writes_and_refuses_to_overwrite(tmp_path):
     again = runner.invoke(app(), ["export", str(plan_path), "--trajectory", str(csv_path)])
     assert again.exit_code == 2 and "--force" in again.stderr
     assert csv_path.read_text() == "keep me"
-    forced = runner.invoke(
-        app(), ["export", str(plan_path), "--trajectory", str(csv_path), "--force"]
-    )
+    forced = runner.invoke(app(), ["export", str(plan_path), "--trajectory", str(csv_path), "--force"])
     assert forced.exit_code == 0 and csv_path.read_text().startswith("s,x,y,theta,gear,pushing\n")
 
     nothing = runner.invoke(app(), ["export", str(plan_path)])
     assert nothing.exit_code == 2 and "--trajectory" in nothing.stderr
-    missing = runner.invoke(
-        app(), ["export", str(tmp_path / "none.json"), "-t", str(tmp_path / "x.csv")]
-    )
+    missing = runner.invoke(app(), ["export", str(tmp_path / "none.json"), "-t", str(tmp_path / "x.csv")])
     assert missing.exit_code == 2 and "no such file" in missing.stderr
 
 

@@ -35,9 +35,7 @@ FACE_MINUS_Y = 3  # square faces: 0 +x, 1 +y, 2 -x, 3 -y (outward normals)
 
 
 # ----------------------------------------------------------------------------- builders
-def make_task(
-    objects: dict, goals: dict | None = None, start=(2.0, 0.8, HALF_PI), goal_extra=None
-) -> Task:
+def make_task(objects: dict, goals: dict | None = None, start=(2.0, 0.8, HALF_PI), goal_extra=None) -> Task:
     """4 x 5.2 m room, 0.15 m squares; `objects` / `goals`: name -> (x, y, theta)."""
     goals = goals if goals is not None else objects
     return Task.model_validate(
@@ -45,13 +43,8 @@ def make_task(
             "name": "hand-made",
             "workspace": {"width": 4.0, "height": 5.2},
             "robot": {"start": list(start)},
-            "objects": [
-                {"name": n, "shape": {"square": 0.15}, "pose": list(p)} for n, p in objects.items()
-            ],
-            "goals": [
-                {"name": n, "pose": list(p), **((goal_extra or {}).get(n, {}))}
-                for n, p in goals.items()
-            ],
+            "objects": [{"name": n, "shape": {"square": 0.15}, "pose": list(p)} for n, p in objects.items()],
+            "goals": [{"name": n, "pose": list(p), **((goal_extra or {}).get(n, {}))} for n, p in goals.items()],
         }
     )
 
@@ -80,9 +73,7 @@ def transit(*segments: PathSegment) -> Action:
     return Action(kind="transit", segments=list(segments))
 
 
-def push(
-    name: str, face: int, *segments: PathSegment, before=None, after=None, kind="push"
-) -> Action:
+def push(name: str, face: int, *segments: PathSegment, before=None, after=None, kind="push") -> Action:
     return Action(
         kind=kind,
         object=name,
@@ -279,9 +270,7 @@ def test_transit_through_an_object_is_a_collision():
     report = verify_plan(task, make_plan(task, [transit(through)]))
     assert "collision" in report.rules
     (v,) = report.by_rule("collision")
-    assert (
-        v.action == 0 and v.objects == ("A",) and "robot footprint overlaps object A" in v.message
-    )
+    assert v.action == 0 and v.objects == ("A",) and "robot footprint overlaps object A" in v.message
     assert report.rules == {"collision", "goal"}  # A was never pushed (a transit moves nothing)
 
 
@@ -345,17 +334,11 @@ def test_carried_object_outside_the_workspace():
     t = segment((2.0, 3.0, HALF_PI), [(0.0, 1, float(p_push[1] - 3.0))])
     out_and_back = [segment(p_push, [(0.0, 1, 0.6)])]
     task = task.model_copy(
-        update={
-            "robot": task.robot.model_copy(update={"start": Pose2(x=2.0, y=3.0, theta=HALF_PI)})
-        }
+        update={"robot": task.robot.model_copy(update={"start": Pose2(x=2.0, y=3.0, theta=HALF_PI)})}
     )
-    report = verify_plan(
-        task, make_plan(task, [transit(t), push("A", FACE_MINUS_Y, *out_and_back)])
-    )
+    report = verify_plan(task, make_plan(task, [transit(t), push("A", FACE_MINUS_Y, *out_and_back)]))
     assert "workspace" in report.rules
-    assert any(
-        "pushed object A leaves the workspace" in v.message for v in report.by_rule("workspace")
-    )
+    assert any("pushed object A leaves the workspace" in v.message for v in report.by_rule("workspace"))
 
 
 def test_wrong_task_hash():

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from relotamp.interfaces import ClearingResult, ObstacleClearing
 from relotamp.geometry import SweepChecker
+from relotamp.interfaces import ClearingResult, ObstacleClearing
 from relotamp.planner.context import PlanningContext
 from relotamp.planner.state import WorldState
 
@@ -23,8 +23,16 @@ class StraightLineClearing(ObstacleClearing):
         self.step = step
         self.max_distance = max_distance
 
-    def clear(self, ctx: PlanningContext, state: WorldState, blocker: int, keep_clear: np.ndarray, carried: int,
-              carried_face: int, deadline: float) -> ClearingResult:
+    def clear(
+        self,
+        ctx: PlanningContext,
+        state: WorldState,
+        blocker: int,
+        keep_clear: np.ndarray,
+        carried: int,
+        carried_face: int,
+        deadline: float,
+    ) -> ClearingResult:
         step = self.step or ctx.resolution
         distances = np.arange(1, int(self.max_distance / step) + 1) * step
         starts = ctx.pushing_poses(blocker, state.poses[blocker])
@@ -51,7 +59,9 @@ class StraightLineClearing(ObstacleClearing):
                     options.append((float(d), face, pose))
                     break
         if not options:
-            return ClearingResult(False, reason=f"no straight push of up to {self.max_distance:g} m along its faces frees the way")
+            return ClearingResult(
+                False, reason=f"no straight push of up to {self.max_distance:g} m along its faces frees the way"
+            )
         d, face, pose = min(options, key=lambda o: (o[0], o[1]))
         return ClearingResult(True, new_pose=pose, face=face, push_start=starts[face], length=d)
 

@@ -8,6 +8,4 @@ from relotamp_dubins.primitive import DubinsPrimitive
 
 @hookimpl
 def relotamp_register_motion_primitives(registry):
-    registry.add(
-        "dubins", DubinsPrimitive, description="Shortest forward Dubins paths (batched numpy)"
-    )
+    registry.add("dubins", DubinsPrimitive, description="Shortest forward Dubins paths (batched numpy)")

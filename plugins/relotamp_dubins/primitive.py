@@ -53,9 +53,7 @@ WORD_NAMES: tuple[str, ...] = ("LSL", "LSR", "RSL", "RSR", "RLR", "LRL")
 LSL, LSR, RSL, RSR, RLR, LRL = range(6)
 
 #: Turn sign (+1 left, 0 straight, -1 right) of each segment of each word, shape (6, 3).
-WORD_TURNS = np.array(
-    [[1, 0, 1], [1, 0, -1], [-1, 0, 1], [-1, 0, -1], [-1, 1, -1], [1, -1, 1]], dtype=float
-)
+WORD_TURNS = np.array([[1, 0, 1], [1, 0, -1], [-1, 0, 1], [-1, 0, -1], [-1, 1, -1], [1, -1, 1]], dtype=float)
 WORD_TURNS.setflags(write=False)
 
 TWO_PI = 2.0 * np.pi
@@ -106,9 +104,7 @@ def _as_pairs(X_WA, X_WB) -> tuple[np.ndarray, np.ndarray]:
         elif B.shape[0] == 1:
             B = np.broadcast_to(B, A.shape)
         else:
-            raise ValueError(
-                f"X_WA and X_WB hold different numbers of poses ({A.shape[0]} vs {B.shape[0]})"
-            )
+            raise ValueError(f"X_WA and X_WB hold different numbers of poses ({A.shape[0]} vs {B.shape[0]})")
     return A, B
 
 
@@ -131,9 +127,7 @@ def _check_word(word) -> int:
         try:
             return WORD_NAMES.index(word.upper())
         except ValueError:
-            raise ValueError(
-                f"unknown Dubins word {word!r}; expected one of {WORD_NAMES}"
-            ) from None
+            raise ValueError(f"unknown Dubins word {word!r}; expected one of {WORD_NAMES}") from None
     try:
         w = operator.index(word)
     except TypeError:
@@ -460,10 +454,7 @@ class DubinsPrimitive(MotionPrimitive):
             raise ValueError(f"segments must have 3 entries, got shape {np.shape(segments)}")
         if not np.isfinite(seg).all() or (seg < 0.0).any():
             raise ValueError("segments must be finite and non-negative")
-        return [
-            PathPiece(curvature=float(WORD_TURNS[w, k]) / r, gear=1, length=float(seg[k]))
-            for k in range(3)
-        ]
+        return [PathPiece(curvature=float(WORD_TURNS[w, k]) / r, gear=1, length=float(seg[k])) for k in range(3)]
 
     def sample_batch(
         self,
@@ -491,9 +482,7 @@ class DubinsPrimitive(MotionPrimitive):
         w = np.asarray(word)
         if w.ndim == 0:
             w = w.reshape(1)
-        if w.shape != (n,) or not (
-            np.issubdtype(w.dtype, np.integer) or (w.size == 0 and w.dtype == float)
-        ):
+        if w.shape != (n,) or not (np.issubdtype(w.dtype, np.integer) or (w.size == 0 and w.dtype == float)):
             raise ValueError(f"word must be an integer array of shape ({n},), got {w.shape}")
         w = w.astype(np.intp)
         if ((w < 0) | (w >= len(WORD_NAMES))).any():

@@ -16,15 +16,27 @@ COMMON = {
 
 PRESETS = [
     MethodPreset(
-        name="plrs-push", version=1, sequencer="plrs", optimizer=None, **COMMON,
+        name="plrs-push",
+        version=1,
+        sequencer="plrs",
+        optimizer=None,
+        **COMMON,
         description="plRS-Push baseline: random object orders, direct pushes, blockers to buffer poses",
     ),
     MethodPreset(
-        name="relopush", version=1, sequencer="greedy", optimizer="sampled-nearest", **COMMON,
+        name="relopush",
+        version=1,
+        sequencer="greedy",
+        optimizer="sampled-nearest",
+        **COMMON,
         description="ReloPush: greedy by push cost, nearest sampled prerelocation, fail on the first dead end",
     ),
     MethodPreset(
-        name="relopush-b", version=1, sequencer="dfs", optimizer="sampled-best", **COMMON,
+        name="relopush-b",
+        version=1,
+        sequencer="dfs",
+        optimizer="sampled-best",
+        **COMMON,
         description="ReloPush-B: depth-first search with backtracking, lowest-cost sampled prerelocation",
     ),
 ]

@@ -6,4 +6,6 @@ from relotamp_relopush_format.parser import ReloPushTextLoader
 
 @hookimpl
 def relotamp_register_task_loaders(registry):
-    registry.add("relopush-text", ReloPushTextLoader, description="ReloPush benchmark text format (*.txt, one task per line)")
+    registry.add(
+        "relopush-text", ReloPushTextLoader, description="ReloPush benchmark text format (*.txt, one task per line)"
+    )

@@ -54,7 +54,9 @@ def parse_line(text: str, source: str = "<relopush>", line: int = 1) -> dict[str
     for part in parts:
         key, sep, body = part.partition(":")
         if not sep or key not in SECTIONS:
-            raise TaskFileError(source, [Issue("", f"unknown section {part[:20]!r}; expected sections {', '.join(SECTIONS)}", line)])
+            raise TaskFileError(
+                source, [Issue("", f"unknown section {part[:20]!r}; expected sections {', '.join(SECTIONS)}", line)]
+            )
         if key in found:
             raise TaskFileError(source, [Issue(key, "section appears twice", line)])
         found[key] = body
@@ -67,7 +69,14 @@ def parse_line(text: str, source: str = "<relopush>", line: int = 1) -> dict[str
         for k, rec in enumerate(r for r in found[key].split(";") if r.strip()):
             fields = rec.split(",")
             if len(fields) != width:
-                raise TaskFileError(source, [Issue(f"{key}[{k}]", f"expected {width} comma-separated fields, got {len(fields)}: {rec!r}", line)])
+                raise TaskFileError(
+                    source,
+                    [
+                        Issue(
+                            f"{key}[{k}]", f"expected {width} comma-separated fields, got {len(fields)}: {rec!r}", line
+                        )
+                    ],
+                )
             out.append([f.strip() for f in fields])
         if not out:
             raise TaskFileError(source, [Issue(key, "section is empty", line)])

@@ -8,7 +8,13 @@ from relotamp_sampled_prerelocation.sampler import AxisSampledPrerelocation
 
 @hookimpl
 def relotamp_register_optimizers(registry):
-    registry.add("sampled-nearest", partial(AxisSampledPrerelocation, rule="nearest"),
-                 description="ReloPush: nearest feasible pose along the push axes")
-    registry.add("sampled-best", partial(AxisSampledPrerelocation, rule="best"),
-                 description="ReloPush-B: lowest total push length along the push axes")
+    registry.add(
+        "sampled-nearest",
+        partial(AxisSampledPrerelocation, rule="nearest"),
+        description="ReloPush: nearest feasible pose along the push axes",
+    )
+    registry.add(
+        "sampled-best",
+        partial(AxisSampledPrerelocation, rule="best"),
+        description="ReloPush-B: lowest total push length along the push axes",
+    )

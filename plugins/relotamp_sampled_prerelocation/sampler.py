@@ -22,7 +22,9 @@ from relotamp.planner.state import WorldState
 
 
 class AxisSampledPrerelocation(PrerelocationOptimizer):
-    def __init__(self, rule: str = "best", max_distance: float = 2.0, step: float | None = None, max_alternatives: int = 6):
+    def __init__(
+        self, rule: str = "best", max_distance: float = 2.0, step: float | None = None, max_alternatives: int = 6
+    ):
         if rule not in ("nearest", "best"):
             raise ValueError(f"rule must be 'nearest' or 'best', got {rule!r}")
         if max_distance <= 0 or (step is not None and step <= 0) or max_alternatives < 1:
@@ -75,13 +77,25 @@ class AxisSampledPrerelocation(PrerelocationOptimizer):
             # itself (then at o_pre, in front of the robot) is taken out of the room for this
             away = state.with_object(obj, np.array([-1e3, -1e3, 0.0]))
             depart_ok = ctx.approachable(at_pre.reshape(-1, 3), away).reshape(C, K)
-            tables = (poses, dist, depart_ok,
-                      p1.free().reshape(K, C), p1.length.reshape(K, C), p1.word.reshape(K, C), p1.segments.reshape(K, C, 3),
-                      p2.free().reshape(K, K, C), p2.length.reshape(K, K, C), p2.word.reshape(K, K, C), p2.segments.reshape(K, K, C, 3))
+            tables = (
+                poses,
+                dist,
+                depart_ok,
+                p1.free().reshape(K, C),
+                p1.length.reshape(K, C),
+                p1.word.reshape(K, C),
+                p1.segments.reshape(K, C, 3),
+                p2.free().reshape(K, K, C),
+                p2.length.reshape(K, K, C),
+                p2.word.reshape(K, K, C),
+                p2.segments.reshape(K, K, C, 3),
+            )
         self._memo_key, self._memo = key, tables
         return tables
 
-    def solve(self, ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem, deadline: float) -> PrerelocationResult:
+    def solve(
+        self, ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem, deadline: float
+    ) -> PrerelocationResult:
         t0 = time.monotonic()
         j, k, g = problem.obj, problem.start_face, problem.goal_face
         tables = self._tables(ctx, state, j)
@@ -100,16 +114,39 @@ class AxisSampledPrerelocation(PrerelocationOptimizer):
             return self._fail("no sampled prerelocation gives two feasible pushes", t0)
         rank = (lambda c: (c[1], c[0], c[2], c[3])) if self.rule == "nearest" else (lambda c: (c[0], c[1], c[2], c[3]))
         order = sorted(best, key=rank)[: self.max_alternatives]
-        stats = {"optimizer": f"sampled-{self.rule}", "candidates": len(best), "cost": order[0][0], "wall_time": time.monotonic() - t0}
+        stats = {
+            "optimizer": f"sampled-{self.rule}",
+            "candidates": len(best),
+            "cost": order[0][0],
+            "wall_time": time.monotonic() - t0,
+        }
         results = [
-            PrerelocationResult(True, o_pre=poses[i], departure_face=b, p1=(int(word1[k, i]), seg1[k, i]),
-                                p2=(int(word2[b, g, i]), seg2[b, g, i]), cost=cost, stats=stats)
+            PrerelocationResult(
+                True,
+                o_pre=poses[i],
+                departure_face=b,
+                p1=(int(word1[k, i]), seg1[k, i]),
+                p2=(int(word2[b, g, i]), seg2[b, g, i]),
+                cost=cost,
+                stats=stats,
+            )
             for cost, _, b, i in order
         ]
         first = results[0]
-        return PrerelocationResult(True, first.o_pre, first.departure_face, first.p1, first.p2, first.cost,
-                                   stats=first.stats, alternatives=tuple(results[1:]))
+        return PrerelocationResult(
+            True,
+            first.o_pre,
+            first.departure_face,
+            first.p1,
+            first.p2,
+            first.cost,
+            stats=first.stats,
+            alternatives=tuple(results[1:]),
+        )
 
     def _fail(self, reason: str, t0: float) -> PrerelocationResult:
-        return PrerelocationResult(False, reason=reason, stats={"optimizer": f"sampled-{self.rule}", "status": reason,
-                                                                "wall_time": time.monotonic() - t0})
+        return PrerelocationResult(
+            False,
+            reason=reason,
+            stats={"optimizer": f"sampled-{self.rule}", "status": reason, "wall_time": time.monotonic() - t0},
+        )

@@ -31,7 +31,9 @@ class DepthFirstSequencer(Sequencer):
         names = [ctx.names[i] for i in self._deepest.unarranged]
         why = "the time budget ran out" if ctx.expired() else "every candidate sequence ends in a dead end"
         detail = f" (last: {self._last_reason})" if self._last_reason else ""
-        return SearchOutcome(False, reason=f"{why}{detail}; unarranged at the deepest point: {', '.join(names)}", unarranged=names)
+        return SearchOutcome(
+            False, reason=f"{why}{detail}; unarranged at the deepest point: {', '.join(names)}", unarranged=names
+        )
 
     def _search(self, ctx: PlanningContext, state: WorldState):
         if not state.unarranged:
@@ -45,7 +47,9 @@ class DepthFirstSequencer(Sequencer):
         if self.max_candidates_per_depth is not None:
             cands = cands[: self.max_candidates_per_depth]
         if not cands:
-            self._last_reason = "no push route or prerelocation for " + ", ".join(ctx.names[i] for i in state.unarranged)
+            self._last_reason = "no push route or prerelocation for " + ", ".join(
+                ctx.names[i] for i in state.unarranged
+            )
         for cand in cands:
             if ctx.expired():
                 return None

@@ -87,7 +87,9 @@ class PlrsSequencer(Sequencer):
             hits = tuple(int(b) for b in np.nonzero(blocked[0])[0])
             if any(state.arranged[b] for b in hits):
                 continue
-            route = GraphPath(j, k, g, float(batch.length[n]), ((starts[k], int(batch.word[n]), batch.segments[n]),), hits)
+            route = GraphPath(
+                j, k, g, float(batch.length[n]), ((starts[k], int(batch.word[n]), batch.segments[n]),), hits
+            )
             best = Candidate(j, k, g, float(batch.length[n]), route=route)
             break
         return best

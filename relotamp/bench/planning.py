@@ -59,17 +59,27 @@ def run_one(source: str, method: str, budget: float, seed: int) -> dict[str, Any
         task = load_task(source)
         result = plan_task(task, method=method, budget=budget, seed=seed)
     except Exception as exc:  # noqa: BLE001 - one bad run must not stop the benchmark
-        record.update(status="crash", message=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc(limit=5),
-                      wall_time=time.monotonic() - t0)
+        record.update(
+            status="crash",
+            message=f"{type(exc).__name__}: {exc}",
+            traceback=traceback.format_exc(limit=5),
+            wall_time=time.monotonic() - t0,
+        )
         return record
     record["wall_time"] = time.monotonic() - t0
     stats = result.context.stats
     record["search"] = stats.model_dump()
     if result.success:
         m = result.plan.metrics
-        record.update(status="success", pushing_length=m.pushing_length, path_length=m.path_length,
-                      n_prerelocations=m.n_prerelocations, n_obstacle_relocations=m.n_obstacle_relocations,
-                      planning_time=result.plan.meta.wall_time, cpu_time=result.plan.meta.cpu_time)
+        record.update(
+            status="success",
+            pushing_length=m.pushing_length,
+            path_length=m.path_length,
+            n_prerelocations=m.n_prerelocations,
+            n_obstacle_relocations=m.n_obstacle_relocations,
+            planning_time=result.plan.meta.wall_time,
+            cpu_time=result.plan.meta.cpu_time,
+        )
     elif result.plan is not None:
         record.update(status="rejected", message=result.message)
     else:
@@ -79,8 +89,12 @@ def run_one(source: str, method: str, budget: float, seed: int) -> dict[str, Any
 
 
 def machine() -> dict[str, str]:
-    return {"python": platform.python_version(), "machine": platform.machine(), "node": platform.node(),
-            "relotamp": __version__}
+    return {
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+        "node": platform.node(),
+        "relotamp": __version__,
+    }
 
 
 @dataclass
@@ -103,10 +117,18 @@ def summarise(records: list[dict[str, Any]]) -> list[Summary]:
     for (set_name, method), rs in sorted(groups.items()):
         ok = [r for r in rs if r["status"] == "success"]
         times = np.array([r["planning_time"] for r in ok]) if ok else np.array([np.nan])
-        out.append(Summary(method, set_name, len(rs), len(ok), float(np.median(times)),
-                           (float(np.percentile(times, 25)), float(np.percentile(times, 75))),
-                           float(np.mean([r["pushing_length"] for r in ok])) if ok else float("nan"),
-                           float(np.mean([r["path_length"] for r in ok])) if ok else float("nan")))
+        out.append(
+            Summary(
+                method,
+                set_name,
+                len(rs),
+                len(ok),
+                float(np.median(times)),
+                (float(np.percentile(times, 25)), float(np.percentile(times, 75))),
+                float(np.mean([r["pushing_length"] for r in ok])) if ok else float("nan"),
+                float(np.mean([r["path_length"] for r in ok])) if ok else float("nan"),
+            )
+        )
     return out
 
 
@@ -118,12 +140,17 @@ def _run_job(job: tuple[str, str, str, float, int]) -> dict[str, Any]:
     return record
 
 
-def run_benchmark(sets: list[str], methods: list[str], instances: range, budget: float, seed: int,
-                  jobs: int = 1) -> Iterator[dict[str, Any]]:
+def run_benchmark(
+    sets: list[str], methods: list[str], instances: range, budget: float, seed: int, jobs: int = 1
+) -> Iterator[dict[str, Any]]:
     """Yield one record per (instance, method); with `jobs` > 1 in worker processes (records
     then arrive in completion order)."""
-    work = [(Path(spec).name, source, method, budget, seed)
-            for spec in sets for source in sources_for(spec, instances) for method in methods]
+    work = [
+        (Path(spec).name, source, method, budget, seed)
+        for spec in sets
+        for source in sources_for(spec, instances)
+        for method in methods
+    ]
     if jobs <= 1:
         for job in work:
             yield _run_job(job)

@@ -31,7 +31,13 @@ def bench_plan(
     if total == 0:
         raise InputError("no instances selected")
     records = []
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), TimeRemainingColumn())
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+    )
     with Progress(*columns, console=err) as progress:
         bar = progress.add_task("planning", total=total)
         for record in run_benchmark(sets, method_list, rng, budget, seed, jobs=jobs):
@@ -44,8 +50,15 @@ def bench_plan(
     for col in ("set", "method", "success", "median time (s)", "IQR time (s)", "mean push (m)", "mean path (m)"):
         table.add_column(col)
     for s in summarise(records):
-        table.add_row(s.set_name, s.method, f"{s.successes}/{s.runs} ({100 * s.successes / s.runs:.0f} %)", f"{s.median_time:.2f}",
-                      f"{s.iqr_time[0]:.2f}–{s.iqr_time[1]:.2f}", f"{s.mean_push:.2f}", f"{s.mean_path:.2f}")
+        table.add_row(
+            s.set_name,
+            s.method,
+            f"{s.successes}/{s.runs} ({100 * s.successes / s.runs:.0f} %)",
+            f"{s.median_time:.2f}",
+            f"{s.iqr_time[0]:.2f}–{s.iqr_time[1]:.2f}",
+            f"{s.mean_push:.2f}",
+            f"{s.mean_path:.2f}",
+        )
     out.print(table)
     crashes = [r for r in records if r["status"] in ("crash", "rejected")]
     for r in crashes:
@@ -101,8 +114,22 @@ def bench_graph(
     table = Table(title=f"PT-graph of {task_file}")
     for col in ("build", "best (ms)", "median (ms)", "edges evaluated", "re-checked", "reused", "feasible edges"):
         table.add_column(col)
-    table.add_row("full", f"{1e3 * min(full):.1f}", f"{1e3 * float(np.median(full)):.1f}", str(graph.n_evaluated), "0", "0",
-                  str(graph.n_edges()))
-    table.add_row(f"after moving {ctx.names[j]} 0.2 m", f"{1e3 * min(incremental):.1f}", f"{1e3 * float(np.median(incremental)):.1f}",
-                  str(inc.n_evaluated), str(inc.n_rechecked), str(inc.n_reused), str(inc.n_edges()))
+    table.add_row(
+        "full",
+        f"{1e3 * min(full):.1f}",
+        f"{1e3 * float(np.median(full)):.1f}",
+        str(graph.n_evaluated),
+        "0",
+        "0",
+        str(graph.n_edges()),
+    )
+    table.add_row(
+        f"after moving {ctx.names[j]} 0.2 m",
+        f"{1e3 * min(incremental):.1f}",
+        f"{1e3 * float(np.median(incremental)):.1f}",
+        str(inc.n_evaluated),
+        str(inc.n_rechecked),
+        str(inc.n_reused),
+        str(inc.n_edges()),
+    )
     out.print(table)

@@ -20,9 +20,9 @@ app = typer.Typer(
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
     """Warnings (e.g. a broken plugin) as one readable line, without source context."""
-    from relotamp.cli.common import err
-
     from rich.markup import escape
+
+    from relotamp.cli.common import err
 
     err.print(f"[yellow]warning:[/] {escape(str(message))}", highlight=False, soft_wrap=True)
 

@@ -55,11 +55,20 @@ def plan(
     for path in (output, trajectory, html):
         _check_writable(path, force)
     task = load_task(task_file)
-    components = {k: v for k, v in {"optimizer": optimizer, "sequencer": sequencer, "transit_planner": transit,
-                                     "clearing": clearing}.items() if v is not None}
+    components = {
+        k: v
+        for k, v in {
+            "optimizer": optimizer,
+            "sequencer": sequencer,
+            "transit_planner": transit,
+            "clearing": clearing,
+        }.items()
+        if v is not None
+    }
     with err.status(f"planning {task.name or task_file} …", spinner="dots"):
-        result = plan_task(task, method=method, budget=budget, seed=seed, components=components,
-                           options=parse_options(option))
+        result = plan_task(
+            task, method=method, budget=budget, seed=seed, components=components, options=parse_options(option)
+        )
     if result.plan is not None and result.verification is not None:
         err.print(result.verification.summary() if hasattr(result.verification, "summary") else "")
     if not result.success:
@@ -91,7 +100,9 @@ def plan(
 def summary_table(p, result) -> Table:
     m = p.metrics
     s = m.search
-    table = Table(title=f"verified plan · {p.meta.method} · seed {p.meta.seed}", title_justify="left", show_header=False)
+    table = Table(
+        title=f"verified plan · {p.meta.method} · seed {p.meta.seed}", title_justify="left", show_header=False
+    )
     table.add_column("quantity")
     table.add_column("value", justify="right")
     rows = [
@@ -122,5 +133,14 @@ def methods() -> None:
         table.add_column(col, overflow="fold")
     for name in registry.names("method"):
         p = registry.create("method", name)
-        table.add_row(name, p.id, p.sequencer, p.optimizer or "-", p.transit_planner, p.clearing or "-", p.primitive, p.description)
+        table.add_row(
+            name,
+            p.id,
+            p.sequencer,
+            p.optimizer or "-",
+            p.transit_planner,
+            p.clearing or "-",
+            p.primitive,
+            p.description,
+        )
     out.print(table)

@@ -27,17 +27,13 @@ def _action_label(plan, index: int | None) -> str:
 
 @reports_errors
 def verify(
-    task: str = typer.Argument(
-        ..., help="task file (YAML/JSON), or FILE.txt#N for entry N of a ReloPush file"
-    ),
+    task: str = typer.Argument(..., help="task file (YAML/JSON), or FILE.txt#N for entry N of a ReloPush file"),
     plan: Path = typer.Argument(..., help="plan file (JSON)"),
     position_tol: float = typer.Option(0.01, "--position-tol", help="goal position tolerance (m)"),
     heading_tol: float = typer.Option(
         0.02, "--heading-tol", help="goal heading tolerance (rad), modulo the object's symmetry"
     ),
-    spacing: float = typer.Option(
-        0.01, "--spacing", help="largest travel between checked samples (m)"
-    ),
+    spacing: float = typer.Option(0.01, "--spacing", help="largest travel between checked samples (m)"),
 ) -> None:
     """Check a plan against its task, independently of the planner.
 
@@ -58,13 +54,9 @@ def verify(
         out.print(f"{plan}: {report.summary()}", markup=False, highlight=False, soft_wrap=True)
         return
     for v in report.violations:
-        where = v.place().replace(
-            f"action {v.action}", f"action {v.action}{_action_label(the_plan, v.action)}", 1
-        )
+        where = v.place().replace(f"action {v.action}", f"action {v.action}{_action_label(the_plan, v.action)}", 1)
         more = f" ({v.count} consecutive {v.unit})" if v.count > 1 else ""
-        out.print(
-            f"{where}: {v.rule}: {v.message}{more}", markup=False, highlight=False, soft_wrap=True
-        )
+        out.print(f"{where}: {v.rule}: {v.message}{more}", markup=False, highlight=False, soft_wrap=True)
     out.print(f"{plan}: {report.summary()}", markup=False, highlight=False, soft_wrap=True)
     raise typer.Exit(1)
 

@@ -7,11 +7,10 @@ import json
 from pathlib import Path
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from relotamp.cli.common import err, out, reports_errors, write_new_file
-from rich.markup import escape
-
 from relotamp.errors import InputError, RelotampError, TaskFileError
 
 SCHEMA_FILES = {"task": "task.schema.json", "plan": "plan.schema.json"}
@@ -31,7 +30,11 @@ def summary_table(task, source: str) -> Table:
         g = task.goal(assignment[o.name])
         shape = f"square {o.shape.square:g} m" if o.shape.square else f"{len(o.shape.vertices)}-gon"
         table.add_row(
-            o.name, shape, f"{o.pose.x:.3f}, {o.pose.y:.3f}, {o.pose.theta:.3f}", g.name, f"{g.pose.x:.3f}, {g.pose.y:.3f}, {g.pose.theta:.3f}"
+            o.name,
+            shape,
+            f"{o.pose.x:.3f}, {o.pose.y:.3f}, {o.pose.theta:.3f}",
+            g.name,
+            f"{g.pose.x:.3f}, {g.pose.y:.3f}, {g.pose.theta:.3f}",
         )
     table.caption = (
         f"workspace {task.workspace.width:g} x {task.workspace.height:g} m @ {task.workspace.resolution:g} m · "
@@ -123,8 +126,11 @@ def document_yaml(doc: dict) -> str:
         if isinstance(node, dict):
             return {k: flow(v) for k, v in node.items()}
         if isinstance(node, list):
-            if all(isinstance(v, int | float) for v in node) or all(isinstance(v, list) for v in node) and node and all(
-                all(isinstance(x, int | float) for x in v) for v in node
+            if (
+                all(isinstance(v, int | float) for v in node)
+                or all(isinstance(v, list) for v in node)
+                and node
+                and all(all(isinstance(x, int | float) for x in v) for v in node)
             ):
                 seq = CommentedSeq([flow(v) for v in node])
                 seq.fa.set_flow_style()
@@ -174,7 +180,9 @@ def import_relopush(
                 task_from_document(doc, f"{file}#{i}", None, base_line=i + 1)
             except TaskFileError as exc:
                 invalid += 1
-                err.print(f"[yellow]warning:[/] converted, but the task is invalid: {escape(str(exc))}", highlight=False)
+                err.print(
+                    f"[yellow]warning:[/] converted, but the task is invalid: {escape(str(exc))}", highlight=False
+                )
         write_new_file(target, document_yaml(doc), force)
         written += 1
     out.print(f"wrote {written} task file(s) to {output}" + (f" ({invalid} invalid)" if invalid else ""))

@@ -184,9 +184,7 @@ def batch_from_vertices(P: ArrayLike) -> PolygonBatch:
 
 
 @lru_cache(maxsize=512)
-def pose_coefficients(
-    polygon: ConvexPolygon, X_AB: tuple[float, float, float] | None = None
-) -> FloatArray:
+def pose_coefficients(polygon: ConvexPolygon, X_AB: tuple[float, float, float] | None = None) -> FloatArray:
     """Matrix (5K + 3, 7) taking pose features of frame A to the packed batch data of
     `polygon` held rigidly at X_AB in A (the body frame itself if X_AB is None).
 
@@ -293,9 +291,7 @@ def overlap_paired_batches(A: PolygonBatch, B: PolygonBatch, margin: float) -> n
     """(P,) bool: gap(A[p], B[p]) < margin - GEOMETRY_TOL (no bounding-circle filter)."""
     if A.size > _PAIR_BLOCK:
         blocks = (slice(s, s + _PAIR_BLOCK) for s in range(0, A.size, _PAIR_BLOCK))
-        return np.concatenate(
-            [overlap_paired_batches(A.take(sl), B.take(sl), margin) for sl in blocks]
-        )
+        return np.concatenate([overlap_paired_batches(A.take(sl), B.take(sl), margin) for sl in blocks])
     thresh = margin - GEOMETRY_TOL
     gap = _sat_gap(A, B)
     hit = gap < thresh

@@ -60,9 +60,7 @@ class RobotFootprint:
     def polygon(self) -> ConvexPolygon:
         """Footprint rectangle x in [-LB, LF], y in [-w/2, w/2]; face 0 is the bumper (+x)."""
         hw = 0.5 * self.width
-        return ConvexPolygon.from_vertices(
-            [[self.front, -hw], [self.front, hw], [-self.rear, hw], [-self.rear, -hw]]
-        )
+        return ConvexPolygon.from_vertices([[self.front, -hw], [self.front, hw], [-self.rear, hw], [-self.rear, -hw]])
 
     def object_offset_in_robot(self, polygon: ConvexPolygon, face_index: int) -> FloatArray:
         """X_RO (3,): the carried object's pose in the robot frame when pushing face k.
@@ -85,9 +83,7 @@ class RobotFootprint:
         phi = polygon.face_normal_angles
         return np.stack([r * np.cos(phi), r * np.sin(phi), wrap_angle(phi + np.pi)], axis=-1)
 
-    def pushing_pose(
-        self, X_WO: ArrayLike, polygon: ConvexPolygon, face_index: ArrayLike
-    ) -> FloatArray:
+    def pushing_pose(self, X_WO: ArrayLike, polygon: ConvexPolygon, face_index: ArrayLike) -> FloatArray:
         """X_WR (..., 3): robot pose whose bumper centre touches face k of the object at X_WO,
         heading along the face's inward normal (theta_R = theta_O + phi_k + pi).
 
@@ -101,9 +97,7 @@ class RobotFootprint:
         X_WO = np.asarray(X_WO, dtype=float)
         return compose(X_WO[..., None, :], self._robot_in_object(polygon))
 
-    def carried_object_pose(
-        self, X_WR: ArrayLike, polygon: ConvexPolygon, face_index: ArrayLike
-    ) -> FloatArray:
+    def carried_object_pose(self, X_WR: ArrayLike, polygon: ConvexPolygon, face_index: ArrayLike) -> FloatArray:
         """X_WO (..., 3) of an object pushed on face k by the robot at X_WR (inverse of
         `pushing_pose`: the object rigidly at the bumper)."""
         k = _face_indices(polygon, face_index)

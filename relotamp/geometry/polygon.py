@@ -77,9 +77,7 @@ class ConvexPolygon:
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, ConvexPolygon):
             return NotImplemented
-        return self.vertices.shape == other.vertices.shape and bool(
-            np.array_equal(self.vertices, other.vertices)
-        )
+        return self.vertices.shape == other.vertices.shape and bool(np.array_equal(self.vertices, other.vertices))
 
     def __hash__(self) -> int:
         return hash(self.vertices.tobytes())
@@ -227,9 +225,7 @@ def _validated_vertices(vertices: ArrayLike) -> FloatArray:
     short = np.flatnonzero(length <= _ZERO_EDGE_RTOL * scale)
     if short.size:
         i = int(short[0])
-        raise ValueError(
-            f"polygon vertices {i} and {(i + 1) % K} coincide (zero-length face): {v[i].tolist()}"
-        )
+        raise ValueError(f"polygon vertices {i} and {(i + 1) % K} coincide (zero-length face): {v[i].tolist()}")
     if _signed_area(v) < 0:
         order = (-np.arange(K)) % K  # reverse, keeping vertex 0 first
         v = v[order]
@@ -243,9 +239,7 @@ def _validated_vertices(vertices: ArrayLike) -> FloatArray:
     flat = np.flatnonzero(np.abs(sin_turn) <= _COLLINEAR_SIN_TOL)
     if flat.size:
         i = int(order[flat[0]])
-        raise ValueError(
-            f"polygon vertex {i} is collinear with its neighbours (degenerate face); remove it"
-        )
+        raise ValueError(f"polygon vertex {i} is collinear with its neighbours (degenerate face); remove it")
     reflex = np.flatnonzero(sin_turn < 0)
     if reflex.size:
         i = int(order[reflex[0]])
@@ -255,8 +249,7 @@ def _validated_vertices(vertices: ArrayLike) -> FloatArray:
     windings = float(np.sum(turn)) / TWO_PI
     if windings > 1.5:
         raise ValueError(
-            f"polygon outline is self-intersecting (winds {windings:.0f} times); "
-            "list the vertices in boundary order"
+            f"polygon outline is self-intersecting (winds {windings:.0f} times); list the vertices in boundary order"
         )
 
     n = np.stack([e[:, 1], -e[:, 0]], axis=-1) / length[:, None]

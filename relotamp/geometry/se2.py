@@ -95,9 +95,7 @@ def transform_points(X_WB: ArrayLike, p_BQ: ArrayLike) -> FloatArray:
     return np.stack([out_x, out_y], axis=-1)
 
 
-def pose_distance(
-    X_A: ArrayLike, X_B: ArrayLike, symmetry_period: float = TWO_PI
-) -> tuple[FloatArray, FloatArray]:
+def pose_distance(X_A: ArrayLike, X_B: ArrayLike, symmetry_period: float = TWO_PI) -> tuple[FloatArray, FloatArray]:
     """(translation distance, heading distance modulo `symmetry_period`), for tests and goals."""
     X_A = _check_pose(X_A, "X_A")
     X_B = _check_pose(X_B, "X_B")

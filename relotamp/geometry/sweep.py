@@ -65,9 +65,7 @@ class SweepChecker:
         object.__setattr__(self, "margin", _check_margin(self.margin))
         spacing = float(self.max_spacing)
         if not (0.0 < spacing <= MAX_SAMPLE_SPACING):
-            raise ValueError(
-                f"max_spacing must be in (0, {MAX_SAMPLE_SPACING}] m, got {self.max_spacing}"
-            )
+            raise ValueError(f"max_spacing must be in (0, {MAX_SAMPLE_SPACING}] m, got {self.max_spacing}")
         object.__setattr__(self, "max_spacing", spacing)
 
         obs = self.obstacles
@@ -105,9 +103,7 @@ class SweepChecker:
                 raise ValueError(f"boolean ignore mask must have shape ({M},), got {ig.shape}")
             return ~ig
         if ig.size and not np.issubdtype(ig.dtype, np.integer):
-            raise ValueError(
-                f"ignore must hold integer indices or be a boolean mask, got {ignore!r}"
-            )
+            raise ValueError(f"ignore must hold integer indices or be a boolean mask, got {ignore!r}")
         ig = ig.astype(np.intp).ravel()
         if np.any((ig < 0) | (ig >= M)):
             raise ValueError(f"ignore indices must be in [0, {M}), got {ignore!r}")
@@ -155,9 +151,7 @@ class SweepChecker:
             raise ValueError(f"X_WR must have shape (..., 3), got {X.shape}")
         return X.reshape(-1, 3), X.shape[:-1]
 
-    def _parts(
-        self, X: FloatArray, carried: ConvexPolygon | None, carried_face: int | None
-    ) -> list[PolygonBatch]:
+    def _parts(self, X: FloatArray, carried: ConvexPolygon | None, carried_face: int | None) -> list[PolygonBatch]:
         """Robot footprint (and carried object) polygons at robot poses X (P, 3)."""
         if (carried is None) != (carried_face is None):
             raise ValueError("give both carried and carried_face, or neither")

@@ -19,8 +19,7 @@ from relotamp.plan.model import PLAN_SCHEMA_VERSION, Plan
 from relotamp.validation_messages import issue_from_error
 
 _MESSAGES = {
-    "extra_forbidden": f"unknown field (not part of plan schema version {PLAN_SCHEMA_VERSION}; "
-    "check the spelling)",
+    "extra_forbidden": f"unknown field (not part of plan schema version {PLAN_SCHEMA_VERSION}; check the spelling)",
     "missing": "required field is missing",
 }
 
@@ -47,10 +46,7 @@ def _issue(err: dict[str, Any]) -> Issue:
 def plan_from_document(data: Any, source: str) -> Plan:
     """Validate a parsed JSON document into a `Plan`, or raise `InputError` naming every issue."""
     if not isinstance(data, dict):
-        raise InputError(
-            f"{source}: a plan file must hold a JSON object at the top level, "
-            f"got {type(data).__name__}"
-        )
+        raise InputError(f"{source}: a plan file must hold a JSON object at the top level, got {type(data).__name__}")
     version = data.get("version", PLAN_SCHEMA_VERSION)
     if version != PLAN_SCHEMA_VERSION:
         raise InputError(

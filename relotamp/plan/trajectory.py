@@ -152,8 +152,7 @@ def sample_plan(plan: Plan, spacing: float = 0.01, *, merge_joins: bool = True) 
     ]
     if sum(steps) + 2 * len(steps) > MAX_SAMPLES:
         raise ValueError(
-            f"the plan would need more than {MAX_SAMPLES} samples at {spacing} m spacing; "
-            "is a piece length corrupt?"
+            f"the plan would need more than {MAX_SAMPLES} samples at {spacing} m spacing; is a piece length corrupt?"
         )
 
     poses: list[np.ndarray] = []

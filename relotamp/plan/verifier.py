@@ -168,9 +168,7 @@ def _footprint_vertices(robot) -> np.ndarray:
     """Footprint rectangle (4, 2), CCW, in the rear-axle frame.  Built here rather than with
     `RobotFootprint.polygon` because the task allows rear = 0 (origin on the boundary)."""
     hw = 0.5 * robot.width
-    return np.array(
-        [[robot.front, -hw], [robot.front, hw], [-robot.rear, hw], [-robot.rear, -hw]], dtype=float
-    )
+    return np.array([[robot.front, -hw], [robot.front, hw], [-robot.rear, hw], [-robot.rear, -hw]], dtype=float)
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -253,9 +251,7 @@ def verify_plan(
     heading_tol = _check_tolerance("heading_tol", heading_tol)
     spacing = _check_tolerance("spacing", spacing, positive=True)
 
-    report = VerificationReport(
-        n_actions=len(plan.actions), n_objects=len(task.objects), spacing=spacing
-    )
+    report = VerificationReport(n_actions=len(plan.actions), n_objects=len(task.objects), spacing=spacing)
     plan_level: list[Violation] = []
     per_action: list[list[Violation]] = [[] for _ in plan.actions]
     report.path_length = sum(a.length for a in plan.actions)
@@ -328,9 +324,7 @@ def verify_plan(
                 )
             )
         report.violations = plan_level + [v for vs in per_action for v in vs]
-        report.violations.append(
-            Violation("malformed", "the path cannot be sampled; no other rule was checked")
-        )
+        report.violations.append(Violation("malformed", "the path cannot be sampled; no other rule was checked"))
         report.elapsed = time.perf_counter() - t0
         return report
 
@@ -362,8 +356,7 @@ def verify_plan(
                 out.append(
                     Violation(
                         "object-moved",
-                        f"transit action {' and '.join(named)}; "
-                        "only push actions may move an object",
+                        f"transit action {' and '.join(named)}; only push actions may move an object",
                         action=ai,
                         objects=(action.object,) if action.object else (),
                     )
@@ -451,11 +444,7 @@ def verify_plan(
     assignment = task.resolved_assignment()
     for j, o in enumerate(task.objects):
         final = state[j]
-        moved = (
-            f"last pushed by action {last_moved[o.name]}"
-            if o.name in last_moved
-            else "never pushed"
-        )
+        moved = f"last pushed by action {last_moved[o.name]}" if o.name in last_moved else "never pushed"
         goal_name = assignment.get(o.name)
         try:
             goal = task.goal(goal_name) if goal_name is not None else None
@@ -532,8 +521,7 @@ def _push_target(task, action, ai: int, index, polys, out: list[Violation]) -> i
         out.append(
             Violation(
                 "action",
-                f"{action.kind} action names '{action.object}', which is not an object of the "
-                f"task (objects: {known})",
+                f"{action.kind} action names '{action.object}', which is not an object of the task (objects: {known})",
                 action=ai,
                 objects=(action.object,),
             )
@@ -571,14 +559,9 @@ def _check_continuity(samples, start: np.ndarray, per_action, plan: Plan) -> Non
         d, a = _pose_error(p, prev)
         if d > POSE_TOL or a > ANGLE_TOL:
             if prev_label is None:
-                msg = (
-                    f"the first segment starts at {_pose_text(p)}, not at the task's robot "
-                    f"start {_pose_text(prev)}"
-                )
+                msg = f"the first segment starts at {_pose_text(p)}, not at the task's robot start {_pose_text(prev)}"
             else:
-                msg = (
-                    f"segment starts at {_pose_text(p)} but {prev_label} ends at {_pose_text(prev)}"
-                )
+                msg = f"segment starts at {_pose_text(p)} but {prev_label} ends at {_pose_text(prev)}"
             per_action[ai].append(
                 Violation(
                     "continuity",

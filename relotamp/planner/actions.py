@@ -20,15 +20,25 @@ def end_pose(start: np.ndarray, pieces: list[PathPiece]) -> np.ndarray:
     return pose
 
 
-def segment(primitive: str, start: np.ndarray, pieces: list[PathPiece], word: str | None = None,
-            radius: float | None = None, segment_lengths: np.ndarray | None = None) -> PathSegment:
+def segment(
+    primitive: str,
+    start: np.ndarray,
+    pieces: list[PathPiece],
+    word: str | None = None,
+    radius: float | None = None,
+    segment_lengths: np.ndarray | None = None,
+) -> PathSegment:
     return PathSegment(
         primitive=primitive,
         word=word,
         radius=radius,
         segment_lengths=None if segment_lengths is None else [float(v) for v in segment_lengths],
         start=pose2(start),
-        pieces=[Piece(curvature=float(p.curvature), gear=int(p.gear), length=float(p.length)) for p in pieces if p.length > 0],
+        pieces=[
+            Piece(curvature=float(p.curvature), gear=int(p.gear), length=float(p.length))
+            for p in pieces
+            if p.length > 0
+        ],
     )
 
 
@@ -36,7 +46,21 @@ def transit_action(start: np.ndarray, result: TransitResult, planner_name: str) 
     return Action(kind="transit", segments=[segment(planner_name, start, list(result.pieces))])
 
 
-def push_action(kind: str, obj_name: str, face: int, segments: list[PathSegment], before: np.ndarray,
-                after: np.ndarray, note: str = "") -> Action:
-    return Action(kind=kind, object=obj_name, face=face, segments=segments, object_before=pose2(before),
-                  object_after=pose2(after), note=note)
+def push_action(
+    kind: str,
+    obj_name: str,
+    face: int,
+    segments: list[PathSegment],
+    before: np.ndarray,
+    after: np.ndarray,
+    note: str = "",
+) -> Action:
+    return Action(
+        kind=kind,
+        object=obj_name,
+        face=face,
+        segments=segments,
+        object_before=pose2(before),
+        object_after=pose2(after),
+        note=note,
+    )

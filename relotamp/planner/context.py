@@ -12,12 +12,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-
-from relotamp.geometry import ConvexPolygon, RobotFootprint, SweepChecker, angle_distance
 from pydantic import ConfigDict
 
-from relotamp.plan.model import SearchStats
+from relotamp.geometry import ConvexPolygon, RobotFootprint, SweepChecker, angle_distance
 from relotamp.interfaces import MotionPrimitive, PathPiece, TransitPlanner, TransitQuery, TransitResult, sample_pieces
+from relotamp.plan.model import SearchStats
 from relotamp.planner.state import WorldState
 from relotamp.task.model import Task
 
@@ -62,7 +61,9 @@ class PlanningContext:
         self.goal_poses = np.array([t.goal(assignment[n]).pose.as_tuple() for n in self.names])
         self.goal_specs = [t.goal(assignment[n]) for n in self.names]
         self.start_state = WorldState(
-            np.array([o.pose.as_tuple() for o in t.objects]), np.array(t.robot.start.as_tuple()), tuple(False for _ in self.names)
+            np.array([o.pose.as_tuple() for o in t.objects]),
+            np.array(t.robot.start.as_tuple()),
+            tuple(False for _ in self.names),
         )
         # an object that starts at its goal is arranged from the start (it stays an obstacle)
         done = tuple(self.at_goal(i, self.start_state.poses[i]) for i in range(len(self.names)))
@@ -170,7 +171,12 @@ class PlanningContext:
         return inside, blocked
 
     def pieces_free(
-        self, start: np.ndarray, pieces: list[PathPiece], state: WorldState, carried: int | None, face: int | None,
+        self,
+        start: np.ndarray,
+        pieces: list[PathPiece],
+        state: WorldState,
+        carried: int | None,
+        face: int | None,
         ignore: tuple[int, ...] = (),
     ) -> tuple[bool, str]:
         """Exact final check of one path at the verifier's spacing: (ok, reason)."""
@@ -226,11 +232,16 @@ class PlanningContext:
         from dataclasses import replace
 
         probe = self.transit_planner.plan(
-            replace(query, start=query.goal, goal=query.start, expansion_budget=self.PROBE_EXPANSIONS), deadline=self.deadline
+            replace(query, start=query.goal, goal=query.start, expansion_budget=self.PROBE_EXPANSIONS),
+            deadline=self.deadline,
         )
         if not probe.success and probe.reason == "no path exists in the search space":
-            return TransitResult(False, reason="the pose is enclosed: no way out of it (and so none in)",
-                                 expansions=probe.expansions, wall_time=probe.wall_time)
+            return TransitResult(
+                False,
+                reason="the pose is enclosed: no way out of it (and so none in)",
+                expansions=probe.expansions,
+                wall_time=probe.wall_time,
+            )
         return None
 
     # --- transit ----------------------------------------------------------------------------
@@ -242,8 +253,13 @@ class PlanningContext:
             return cached
         t0 = time.monotonic()
         query = TransitQuery(
-            start=np.asarray(start, float), goal=np.asarray(goal, float), radius=self.rho_transit, bounds=self.bounds,
-            resolution=self.resolution, collision_free=self.robot_free_fn(state), obstacle_polygons=self.obstacle_vertices(state),
+            start=np.asarray(start, float),
+            goal=np.asarray(goal, float),
+            radius=self.rho_transit,
+            bounds=self.bounds,
+            resolution=self.resolution,
+            collision_free=self.robot_free_fn(state),
+            obstacle_polygons=self.obstacle_vertices(state),
             footprint=(self.footprint.rear, self.footprint.front, self.footprint.width),
         )
         result = self._enclosed_probe(query)

@@ -40,9 +40,13 @@ class PlanResult:
         return self.outcome.reason
 
 
-def resolve_preset(registry: Registry, task: Task, method: str | None = None,
-                   components: dict[str, str | None] | None = None,
-                   options: dict[str, dict[str, Any]] | None = None) -> MethodPreset:
+def resolve_preset(
+    registry: Registry,
+    task: Task,
+    method: str | None = None,
+    components: dict[str, str | None] | None = None,
+    options: dict[str, dict[str, Any]] | None = None,
+) -> MethodPreset:
     """The method preset with the task file's and then the caller's overrides applied."""
     name = method or task.planner.method
     preset = registry.create("method", name)
@@ -68,15 +72,13 @@ def _instantiate(registry: Registry, slot: str, name: str | None, preset: Method
     return component, entry
 
 
-def build_context(task: Task, registry: Registry | None = None, method: str | None = None, budget: float | None = None,
-                  seed: int | None = None, components: dict[str, str | None] | None = None,
-                  options: dict[str, dict[str, Any]] | None = None):
-    """The planning context, the resolved preset and the component entries for a task."""
-    ctx, _, _ = _context(task, registry, method, budget, seed, components, options)
-    return ctx
+def build_context(task: Task, registry: Registry | None = None, **overrides: Any) -> PlanningContext:
+    """The planning context of a task, with the same overrides as `plan_task` (for tools
+    that ask the planner's questions without running a search, e.g. `bench-graph`)."""
+    return _context(task, registry, **overrides)[0]
 
 
-def _context(task, registry, method, budget, seed, components, options):
+def _context(task, registry=None, method=None, budget=None, seed=None, components=None, options=None):
     if registry is None:
         from relotamp.plugin_manager import default_registry
 
@@ -91,16 +93,28 @@ def _context(task, registry, method, budget, seed, components, options):
         raise InputError(f"the budget must be positive, got {budget}")
     seed = task.planner.seed if seed is None else seed
     ctx = PlanningContext(
-        task=task, primitive=built["primitive"][0], transit_planner=built["transit_planner"][0],
-        clearing=built["clearing"][0], prerelocation=built["optimizer"][0], deadline=time.monotonic() + budget, seed=seed,
+        task=task,
+        primitive=built["primitive"][0],
+        transit_planner=built["transit_planner"][0],
+        clearing=built["clearing"][0],
+        prerelocation=built["optimizer"][0],
+        deadline=time.monotonic() + budget,
+        seed=seed,
         params={"primitive_name": preset.primitive, "transit_planner_name": preset.transit_planner},
     )
     return ctx, preset, built
 
 
-def plan_task(task: Task, registry: Registry | None = None, method: str | None = None, budget: float | None = None,
-              seed: int | None = None, components: dict[str, str | None] | None = None,
-              options: dict[str, dict[str, Any]] | None = None, verify: bool = True) -> PlanResult:
+def plan_task(
+    task: Task,
+    registry: Registry | None = None,
+    method: str | None = None,
+    budget: float | None = None,
+    seed: int | None = None,
+    components: dict[str, str | None] | None = None,
+    options: dict[str, dict[str, Any]] | None = None,
+    verify: bool = True,
+) -> PlanResult:
     """Plan `task`; raises `InputError` for bad method/component names or options."""
     wall0, cpu0 = time.monotonic(), time.process_time()
     ctx, preset, built = _context(task, registry, method, budget, seed, components, options)
@@ -110,13 +124,25 @@ def plan_task(task: Task, registry: Registry | None = None, method: str | None =
         return PlanResult(False, None, outcome, None, preset, ctx)
     search = SearchStats(**ctx.stats.model_dump())
     meta = PlanMeta(
-        task_hash=task_hash(task), task_name=task.name, method=preset.id,
-        components={slot: ComponentInfo(name=entry.name, version=entry.version) for slot, (_, entry) in built.items() if entry},
-        parameters={k: v for k, v in preset.options.items()}, seed=ctx.seed, wall_time=wall, cpu_time=cpu,
-        relotamp_version=__version__, optimizer_records=ctx.optimizer_records,
+        task_hash=task_hash(task),
+        task_name=task.name,
+        method=preset.id,
+        components={
+            slot: ComponentInfo(name=entry.name, version=entry.version) for slot, (_, entry) in built.items() if entry
+        },
+        parameters={k: v for k, v in preset.options.items()},
+        seed=ctx.seed,
+        wall_time=wall,
+        cpu_time=cpu,
+        relotamp_version=__version__,
+        optimizer_records=ctx.optimizer_records,
     )
-    plan = Plan(robot_start=pose2(ctx.start_state.robot), actions=outcome.actions,
-                metrics=compute_metrics(outcome.actions, search), meta=meta)
+    plan = Plan(
+        robot_start=pose2(ctx.start_state.robot),
+        actions=outcome.actions,
+        metrics=compute_metrics(outcome.actions, search),
+        meta=meta,
+    )
     report = None
     if verify:
         from relotamp.plan.verifier import verify_plan

@@ -41,8 +41,9 @@ class MethodPreset:
     def components(self) -> dict[str, str | None]:
         return {slot: getattr(self, slot) for slot in KINDS}
 
-    def with_overrides(self, components: dict[str, str | None] | None = None,
-                       options: dict[str, dict[str, Any]] | None = None) -> MethodPreset:
+    def with_overrides(
+        self, components: dict[str, str | None] | None = None, options: dict[str, dict[str, Any]] | None = None
+    ) -> MethodPreset:
         merged = {k: dict(v) for k, v in self.options.items()}
         for name, opts in (options or {}).items():
             merged.setdefault(name, {}).update(opts)

@@ -91,7 +91,9 @@ class PTGraph:
         ignore[rows, obj[dst]] = True
         feasible = batch.free(ignore) & np.isfinite(batch.length)
         for i in np.nonzero(feasible)[0].tolist():
-            self._edges.setdefault(int(src[i]), []).append((int(dst[i]), float(batch.length[i]), int(batch.word[i]), batch.segments[i]))
+            self._edges.setdefault(int(src[i]), []).append(
+                (int(dst[i]), float(batch.length[i]), int(batch.word[i]), batch.segments[i])
+            )
 
     # -----------------------------------------------------------------------------------
     def vertex_index(self, obj: int, at_goal: bool, face: int) -> int:

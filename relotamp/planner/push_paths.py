@@ -64,7 +64,12 @@ def _groups(carried: np.ndarray, faces: np.ndarray, rows: np.ndarray):
 
 
 def evaluate_pushes(
-    ctx: PlanningContext, X_start: np.ndarray, X_goal: np.ndarray, state: WorldState, carried: np.ndarray, faces: np.ndarray
+    ctx: PlanningContext,
+    X_start: np.ndarray,
+    X_goal: np.ndarray,
+    state: WorldState,
+    carried: np.ndarray,
+    faces: np.ndarray,
 ) -> PushBatch:
     """Shortest Dubins pushes at rho_p from X_start[i] to X_goal[i] carrying object
     carried[i] on face faces[i], swept against `state` at `ctx.graph_spacing`."""
@@ -79,12 +84,16 @@ def evaluate_pushes(
     batch = ctx.primitive.shortest(X_start, X_goal, ctx.rho_push)
     xmin, ymin, xmax, ymax = ctx.bounds
     for rows in _bands(batch.length, np.nonzero(np.isfinite(batch.length))[0]):
-        coarse = ctx.primitive.sample_batch(X_start[rows], batch.word[rows], batch.segments[rows], ctx.rho_push, COARSE_SPACING)
+        coarse = ctx.primitive.sample_batch(
+            X_start[rows], batch.word[rows], batch.segments[rows], ctx.rho_push, COARSE_SPACING
+        )
         x, y = coarse[..., 0], coarse[..., 1]
         rows = rows[~((x < xmin) | (x > xmax) | (y < ymin) | (y > ymax)).any(axis=1)]
         if rows.size == 0:
             continue
-        samples = ctx.primitive.sample_batch(X_start[rows], batch.word[rows], batch.segments[rows], ctx.rho_push, ctx.graph_spacing)
+        samples = ctx.primitive.sample_batch(
+            X_start[rows], batch.word[rows], batch.segments[rows], ctx.rho_push, ctx.graph_spacing
+        )
         for obj, face, sel in _groups(carried, faces, rows):
             ins, blk = ctx.sweep(samples[sel], state, obj, face)
             inside[rows[sel]] = ins
@@ -96,8 +105,14 @@ def evaluate_pushes(
 
 
 def hits_of_object(
-    ctx: PlanningContext, X_start: np.ndarray, word: np.ndarray, segments: np.ndarray, state: WorldState,
-    carried: np.ndarray, faces: np.ndarray, obstacle: int,
+    ctx: PlanningContext,
+    X_start: np.ndarray,
+    word: np.ndarray,
+    segments: np.ndarray,
+    state: WorldState,
+    carried: np.ndarray,
+    faces: np.ndarray,
+    obstacle: int,
 ) -> np.ndarray:
     """(E,) does each known push hit object `obstacle` at its pose in `state`?"""
     from relotamp.geometry import SweepChecker
@@ -134,8 +149,13 @@ def _keys(X_start, X_goal, carried, faces) -> list[bytes]:
 
 
 def cached_pushes(
-    ctx: PlanningContext, X_start: np.ndarray, X_goal: np.ndarray, state: WorldState, carried: np.ndarray,
-    faces: np.ndarray, cache: PushCache,
+    ctx: PlanningContext,
+    X_start: np.ndarray,
+    X_goal: np.ndarray,
+    state: WorldState,
+    carried: np.ndarray,
+    faces: np.ndarray,
+    cache: PushCache,
 ) -> PushBatch:
     """`evaluate_pushes`, reusing earlier evaluations of the same pushes (re-checked against
     the objects that moved since, where they come near the sweep)."""
@@ -150,14 +170,26 @@ def cached_pushes(
         for n, i in enumerate(fresh.tolist()):
             cache.index[keys[i]] = len(cache.rows)
             slot[i] = len(cache.rows)
-            cache.rows.append([new.length[n], new.word[n], new.segments[n], new.inside[n], new.blocked[n].copy(),
-                               state.poses, new.box[n]])
+            cache.rows.append(
+                [
+                    new.length[n],
+                    new.word[n],
+                    new.segments[n],
+                    new.inside[n],
+                    new.blocked[n].copy(),
+                    state.poses,
+                    new.box[n],
+                ]
+            )
     cache.reused += len(keys) - fresh.size
     _refresh(ctx, cache, np.unique(slot[slot >= 0]), X_start, carried, faces, slot, state)
     rows = [cache.rows[s] for s in slot.tolist()]
     return PushBatch(
-        np.array([r[0] for r in rows]), np.array([r[1] for r in rows], dtype=int), np.array([r[2] for r in rows]).reshape(-1, 3),
-        np.array([r[3] for r in rows], dtype=bool), np.array([r[4] for r in rows]).reshape(len(rows), -1),
+        np.array([r[0] for r in rows]),
+        np.array([r[1] for r in rows], dtype=int),
+        np.array([r[2] for r in rows]).reshape(-1, 3),
+        np.array([r[3] for r in rows], dtype=bool),
+        np.array([r[4] for r in rows]).reshape(len(rows), -1),
         np.array([r[6] for r in rows]).reshape(-1, 4),
     )
 
@@ -181,16 +213,28 @@ def _refresh(ctx, cache: PushCache, slots: np.ndarray, X_start, carried, faces, 
             continue
         box = row[6]
         for b in moved.tolist():
-            near = (centre[b, 0] + radius[b] >= box[0] and centre[b, 0] - radius[b] <= box[2]
-                    and centre[b, 1] + radius[b] >= box[1] and centre[b, 1] - radius[b] <= box[3])
+            near = (
+                centre[b, 0] + radius[b] >= box[0]
+                and centre[b, 0] - radius[b] <= box[2]
+                and centre[b, 1] + radius[b] >= box[1]
+                and centre[b, 1] - radius[b] <= box[3]
+            )
             if near:
                 todo.setdefault(b, []).append(s)
             else:
                 row[4][b] = False
     for b, ss in todo.items():
         rows = [first_row[s] for s in ss]
-        hit = hits_of_object(ctx, X_start[rows], np.array([cache.rows[s][1] for s in ss]),
-                             np.array([cache.rows[s][2] for s in ss]), state, carried[rows], faces[rows], b)
+        hit = hits_of_object(
+            ctx,
+            X_start[rows],
+            np.array([cache.rows[s][1] for s in ss]),
+            np.array([cache.rows[s][2] for s in ss]),
+            state,
+            carried[rows],
+            faces[rows],
+            b,
+        )
         cache.rechecked += len(ss)
         for s, h in zip(ss, hit.tolist(), strict=True):
             cache.rows[s][4][b] = h and cache.rows[s][4].shape[0] > b and b != int(carried[first_row[s]])

@@ -51,7 +51,9 @@ class Step:
     state: WorldState
 
 
-def candidates(ctx: PlanningContext, state: WorldState, graph: PTGraph, with_prerelocation: bool = True) -> list[Candidate]:
+def candidates(
+    ctx: PlanningContext, state: WorldState, graph: PTGraph, with_prerelocation: bool = True
+) -> list[Candidate]:
     """Every (object, start face, goal face) rearrangement, cheapest first."""
     out: list[Candidate] = []
     for j in state.unarranged:
@@ -115,7 +117,9 @@ def _push(ctx, state, kind, obj, face, legs, note="") -> tuple[Action | None, Wo
     pieces_all: list[PathPiece] = []
     for start, word, segs in legs:
         pieces = _dubins_pieces(ctx, word, segs)
-        segments.append(segment(ctx.params.get("primitive_name", "dubins"), start, pieces, _word(ctx, word), ctx.rho_push, segs))
+        segments.append(
+            segment(ctx.params.get("primitive_name", "dubins"), start, pieces, _word(ctx, word), ctx.rho_push, segs)
+        )
         pieces_all += pieces
     return _finish_push(ctx, state, kind, obj, face, legs[0][0], pieces_all, segments, note)
 
@@ -141,7 +145,9 @@ def route_samples(ctx: PlanningContext, route: GraphPath) -> np.ndarray:
     """Robot poses (S, 3) along a route, for keeping its sweep clear."""
     parts = []
     for start, word, segs in route.legs:
-        parts.append(ctx.primitive.sample_batch(start[None], np.array([word]), segs[None], ctx.rho_push, ctx.graph_spacing)[0])
+        parts.append(
+            ctx.primitive.sample_batch(start[None], np.array([word]), segs[None], ctx.rho_push, ctx.graph_spacing)[0]
+        )
     return np.concatenate(parts)
 
 
@@ -185,8 +191,16 @@ def realize(ctx: PlanningContext, state: WorldState, cand: Candidate) -> tuple[S
                     return None, why
                 actions += legs
                 cur = cur.with_robot(res.push_start) if legs else cur
-                act, nxt, why = straight_push(ctx, cur, "obstacle_relocation", b, res.face, res.push_start, res.length,
-                                              note=f"clears the way of {ctx.names[j]}")
+                act, nxt, why = straight_push(
+                    ctx,
+                    cur,
+                    "obstacle_relocation",
+                    b,
+                    res.face,
+                    res.push_start,
+                    res.length,
+                    note=f"clears the way of {ctx.names[j]}",
+                )
                 if act is None:
                     return None, why
                 actions.append(act)

@@ -34,7 +34,10 @@ def parse_angle(value: Any) -> Any:
 ANGLE_JSON_SCHEMA = {
     "anyOf": [
         {"type": "number"},
-        {"type": "string", "pattern": r"^\s*[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?\s*(deg|degrees?|rad|radians?|°)?\s*$"},
+        {
+            "type": "string",
+            "pattern": r"^\s*[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?\s*(deg|degrees?|rad|radians?|°)?\s*$",
+        },
     ],
     "description": "radians, or a string such as '90 deg' or '1.57 rad'",
 }

@@ -21,7 +21,9 @@ def assignment_issues(task: Task) -> list[Issue]:
     goals = [g.name for g in task.goals]
     if len(objects) != len(goals):
         issues.append(
-            Issue("goals", f"there are {len(objects)} objects but {len(goals)} goals; each object needs exactly one goal")
+            Issue(
+                "goals", f"there are {len(objects)} objects but {len(goals)} goals; each object needs exactly one goal"
+            )
         )
     assignment = task.resolved_assignment()
     path = "assignment"
@@ -56,7 +58,9 @@ def task_issues(task: Task) -> list[Issue]:
     for label, names in (("objects", [o.name for o in task.objects]), ("goals", [g.name for g in task.goals])):
         for dup in _duplicates(names):
             idx = [i for i, n in enumerate(names) if n == dup]
-            issues.append(Issue(f"{label}[{idx[1]}].name", f"name '{dup}' is used more than once (also {label}[{idx[0]}])"))
+            issues.append(
+                Issue(f"{label}[{idx[1]}].name", f"name '{dup}' is used more than once (also {label}[{idx[0]}])")
+            )
     issues += assignment_issues(task)
     if issues:
         return issues  # geometry checks below need unique names and a valid assignment
@@ -68,7 +72,10 @@ def task_issues(task: Task) -> list[Issue]:
     for i, (o, verts) in enumerate(zip(task.objects, start_v, strict=True)):
         if not polygons_inside_rect(verts[None], bounds)[0]:
             issues.append(
-                Issue(f"objects[{i}].pose", f"object '{o.name}' at ({o.pose.x:.3f}, {o.pose.y:.3f}) is not inside the {w} x {h} m workspace")
+                Issue(
+                    f"objects[{i}].pose",
+                    f"object '{o.name}' at ({o.pose.x:.3f}, {o.pose.y:.3f}) is not inside the {w} x {h} m workspace",
+                )
             )
     assignment = task.resolved_assignment()
     obj_index = {o.name: i for i, o in enumerate(task.objects)}
@@ -79,7 +86,10 @@ def task_issues(task: Task) -> list[Issue]:
         goal_v.append(verts)
         if not polygons_inside_rect(verts[None], bounds)[0]:
             issues.append(
-                Issue(f"goals[{gi}].pose", f"goal '{g.name}' (for object '{owner}') at ({g.pose.x:.3f}, {g.pose.y:.3f}) puts the object outside the {w} x {h} m workspace")
+                Issue(
+                    f"goals[{gi}].pose",
+                    f"goal '{g.name}' (for object '{owner}') at ({g.pose.x:.3f}, {g.pose.y:.3f}) puts the object outside the {w} x {h} m workspace",
+                )
             )
     for label, items, verts in (("objects", task.objects, start_v), ("goals", task.goals, goal_v)):
         for i in range(len(items)):

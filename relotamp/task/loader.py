@@ -56,7 +56,9 @@ def _pydantic_issue(err: dict[str, Any], doc: Any, base_line: int | None) -> Iss
 def task_from_document(data: Any, source: str, doc: Any = None, base_line: int | None = None) -> Task:
     """Validate a parsed document (dict) into a checked `Task`, or raise `TaskFileError`."""
     if not isinstance(data, dict):
-        raise TaskFileError(source, [Issue("", f"a task file must be a mapping at the top level, got {type(data).__name__}", base_line)])
+        raise TaskFileError(
+            source, [Issue("", f"a task file must be a mapping at the top level, got {type(data).__name__}", base_line)]
+        )
     try:
         task = Task.model_validate(_plain(data))
     except ValidationError as exc:
@@ -65,7 +67,10 @@ def task_from_document(data: Any, source: str, doc: Any = None, base_line: int |
         raise TaskFileError(source, [Issue("", str(exc), base_line)]) from None
     issues = task_issues(task)
     if issues:
-        located = [Issue(i.path, i.message, _line_of(doc, _parse_path(i.path)) if doc is not None else base_line) for i in issues]
+        located = [
+            Issue(i.path, i.message, _line_of(doc, _parse_path(i.path)) if doc is not None else base_line)
+            for i in issues
+        ]
         raise TaskFileError(source, located)
     return task
 
@@ -149,7 +154,9 @@ def find_task_loader(path: Path, registry=None):
             claims.setdefault(suffix, []).append((name, loader))
     found = claims.get(path.suffix.lower(), [])
     if len(found) > 1:
-        raise InputError(f"{path}: task loaders {', '.join(n for n, _ in found)} all claim '{path.suffix}'; disable one")
+        raise InputError(
+            f"{path}: task loaders {', '.join(n for n, _ in found)} all claim '{path.suffix}'; disable one"
+        )
     if not found:
         known = list(NATIVE_SUFFIXES) + sorted(claims)
         raise InputError(f"{path}: unknown task file type '{path.suffix}'; known: {', '.join(known)}")

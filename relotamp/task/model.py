@@ -43,8 +43,13 @@ class Pose2(_Model):
 
     model_config = ConfigDict(
         json_schema_extra=_one_of_forms(
-            {"type": "array", "minItems": 2, "maxItems": 3, "description": "[x, y] or [x, y, theta]",
-             "items": {"anyOf": [{"type": "number"}, {"type": "string"}]}}
+            {
+                "type": "array",
+                "minItems": 2,
+                "maxItems": 3,
+                "description": "[x, y] or [x, y, theta]",
+                "items": {"anyOf": [{"type": "number"}, {"type": "string"}]},
+            }
         )
     )
 
@@ -112,9 +117,7 @@ class Robot(_Model):
             (self.transit_turning_radius, self.max_steer_transit, "transit"),
         ):
             if radius is not None and steer is not None:
-                raise ValueError(
-                    f"give either {label}_turning_radius or max_steer_{label}, not both"
-                )
+                raise ValueError(f"give either {label}_turning_radius or max_steer_{label}, not both")
             if steer is not None and not (0.0 < steer < math.pi / 2):
                 raise ValueError(f"max_steer_{label} must be in (0, 90 deg), got {steer:.4f} rad")
         return self
@@ -140,7 +143,9 @@ class Shape(_Model):
     """A convex polygon: either `square: side` or explicit `vertices` (body frame, m)."""
 
     model_config = ConfigDict(
-        json_schema_extra=_one_of_forms({"type": "number", "exclusiveMinimum": 0, "description": "side of a square (m)"})
+        json_schema_extra=_one_of_forms(
+            {"type": "number", "exclusiveMinimum": 0, "description": "side of a square (m)"}
+        )
     )
 
     square: float | None = Field(None, gt=0, description="side length of a square (m)")
