@@ -7,6 +7,8 @@ o_pre; the robot leaves contact and transits to another face; P2 pushes it to th
 `rule="best"` (ReloPush-B) the one with the lowest L(P1) + L(P2).  A candidate counts as
 feasible when both pushes are collision-free; the planner then plans the transit between
 the two contacts and falls back to the next candidates (`max_alternatives`) when it fails.
+The feasibility rules are `relotamp.planner.prerelocation_checks`, shared with the
+optimisation-based optimisers.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import numpy as np
 
 from relotamp.interfaces import PrerelocationOptimizer, PrerelocationProblem, PrerelocationResult
 from relotamp.planner.context import PlanningContext
-from relotamp.planner.push_paths import cached_pushes
+from relotamp.planner.prerelocation_checks import arrival_pushes, departure_pushes, departures_approachable
 from relotamp.planner.state import WorldState
 
 
@@ -65,18 +67,12 @@ class AxisSampledPrerelocation(PrerelocationOptimizer):
         tables = None
         if C:
             at_pre = np.stack([ctx.pushing_poses(obj, p) for p in poses])  # (C, K, 3)
-            starts = ctx.pushing_poses(obj, state.poses[obj])  # (K, 3)
-            goals = ctx.pushing_poses(obj, ctx.goal_poses[obj])  # (K, 3)
             kk = np.repeat(np.arange(K), C)
             cc = np.tile(np.arange(C), K)
-            p1 = cached_pushes(ctx, starts[kk], at_pre[cc, kk], state, np.full(K * C, obj), kk, ctx.push_cache)
+            p1 = arrival_pushes(ctx, state, obj, at_pre[cc, kk], kk)
             bb, ll, c2 = (a.ravel() for a in np.meshgrid(np.arange(K), np.arange(K), np.arange(C), indexing="ij"))
-            # P2 is swept with the object carried, so the object's own pose does not matter
-            p2 = cached_pushes(ctx, at_pre[c2, bb], goals[ll], state, np.full(len(bb), obj), bb, ctx.push_cache)
-            # a departure face needs room behind it for the robot to drive in; the object
-            # itself (then at o_pre, in front of the robot) is taken out of the room for this
-            away = state.with_object(obj, np.array([-1e3, -1e3, 0.0]))
-            depart_ok = ctx.approachable(at_pre.reshape(-1, 3), away).reshape(C, K)
+            p2 = departure_pushes(ctx, state, obj, at_pre[c2, bb], bb, ll)
+            depart_ok = departures_approachable(ctx, state, obj, at_pre.reshape(-1, 3)).reshape(C, K)
             tables = (
                 poses,
                 dist,

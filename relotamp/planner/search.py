@@ -54,12 +54,18 @@ class Step:
 def candidates(
     ctx: PlanningContext, state: WorldState, graph: PTGraph, with_prerelocation: bool = True
 ) -> list[Candidate]:
-    """Every (object, start face, goal face) rearrangement, cheapest first."""
+    """Every (object, start face, goal face) rearrangement, cheapest first.  Start faces
+    whose pushing pose has no room behind it for the robot to drive in are left out."""
     out: list[Candidate] = []
     for j in state.unarranged:
-        pairs = ctx.goal_face_pairs(j)
+        # a start face counts only if the robot can drive into its pushing pose (or is there)
+        starts = ctx.pushing_poses(j, state.poses[j])
+        reachable = ctx.approachable(starts, state) | (np.abs(starts - state.robot).max(axis=1) < 1e-9)
+        pairs = [(k, g) for k, g in ctx.goal_face_pairs(j) if reachable[k]]
         routed = set()
         routes_by_face = {k: graph.routes_from(j, k) for k in sorted({k for k, _ in pairs})}
+        if not pairs:
+            continue
         for k, l_face in pairs:
             route = routes_by_face[k].get(l_face)
             if route is not None:
