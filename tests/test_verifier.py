@@ -521,3 +521,11 @@ def test_contact_within_pose_tolerance_is_touching_not_collision():
     deeper = segment((2.0, 0.8, HALF_PI), [(0.0, 1, 0.75 + 1e-4)])
     report = verify_plan(task, make_plan(task, [transit(deeper)]))
     assert "collision" in report.rules
+
+
+def test_reported_metrics_must_match_the_actions():
+    task, plan = correct_plan()
+    inflated = plan.model_copy(update={"metrics": plan.metrics.model_copy(update={"pushing_length": 0.5})})
+    report = verify_plan(task, inflated)
+    assert report.rules == {"metrics"}
+    assert "metrics.pushing_length says 0.5" in report.violations[0].message

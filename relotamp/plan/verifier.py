@@ -27,6 +27,7 @@ goal            every object ends within position_tol / heading_tol of its assig
                 (heading modulo the shape's symmetry, or against the goal's explicit
                 `orientations` when given)
 malformed       a piece curvature or length is not a finite number (nothing is sampled)
+metrics         the plan's reported lengths and counts equal those recomputed from its actions
 
 A pushed object is carried rigidly: during a push its pose *is* the carried pose, with its
 true heading kept (a square pushed on face 3 after a quarter turn of tracking keeps its
@@ -78,6 +79,7 @@ RULES = (
     "collision",
     "workspace",
     "goal",
+    "metrics",
     "malformed",
 )
 
@@ -258,6 +260,7 @@ def verify_plan(
     report.pushing_length = sum(a.length for a in plan.actions if a.kind in PUSH_KINDS)
 
     # --- plan-level facts
+    plan_level += _metric_violations(plan, report)
     expected = task_hash(task)
     if plan.meta.task_hash != expected:
         name = f" '{plan.meta.task_name}'" if plan.meta.task_name else ""
@@ -636,3 +639,21 @@ def _piece_start(action, segment: int, piece: int) -> tuple[float, np.ndarray]:
         pose = integrate_pieces(pose, np.float64(pc.curvature), np.float64(pc.gear * pc.length))
         s += pc.length
     return s, pose
+
+
+def _metric_violations(plan: Plan, report: VerificationReport) -> list[Violation]:
+    """Reported metrics must be what the actions add up to (benchmarks read them)."""
+    m = plan.metrics
+    recomputed = {
+        "pushing_length": report.pushing_length,
+        "path_length": report.path_length,
+        "n_actions": len(plan.actions),
+        "n_prerelocations": sum(a.kind == "prerelocation" for a in plan.actions),
+        "n_obstacle_relocations": sum(a.kind == "obstacle_relocation" for a in plan.actions),
+    }
+    out = []
+    for name, value in recomputed.items():
+        claimed = getattr(m, name)
+        if abs(claimed - value) > 1e-6 * max(1.0, abs(value)):
+            out.append(Violation("metrics", f"metrics.{name} says {claimed:g} but the actions give {value:g}"))
+    return out

@@ -184,7 +184,7 @@ def check_object_at_goal(factory, registry=None) -> None:
     """The object already at its goal (start and goal on different faces): a clear
     failure or a valid result, never an exception."""
     task = scenes.at_goal_room()
-    _degenerate(factory, task, pairs=[(k, g) for k, g in _pairs(task) if k != g], registry=registry)
+    _degenerate(factory, task, pairs=[(k, g) for k, g in _pairs(task, registry) if k != g], registry=registry)
 
 
 def check_boxed_in(factory, registry=None) -> None:
@@ -197,11 +197,11 @@ def check_coincident_poses(factory, registry=None) -> None:
     """Start and goal pushing poses coincide (the object at its goal, same face): a clear
     failure or a valid result, never an exception."""
     task = scenes.at_goal_room()
-    _degenerate(factory, task, pairs=[(k, g) for k, g in _pairs(task) if k == g], registry=registry)
+    _degenerate(factory, task, pairs=[(k, g) for k, g in _pairs(task, registry) if k == g], registry=registry)
 
 
-def _pairs(task) -> list[tuple[int, int]]:
-    ctx = scenes.context(task, budget=5.0)
+def _pairs(task, registry=None) -> list[tuple[int, int]]:
+    ctx = scenes.context(task, budget=5.0, registry=registry)
     return ctx.goal_face_pairs(0)
 
 
