@@ -39,4 +39,20 @@ PRESETS = [
         **COMMON,
         description="ReloPush-B: depth-first search with backtracking, lowest-cost sampled prerelocation",
     ),
+    MethodPreset(
+        name="relopush-bo",
+        version=1,
+        sequencer="dfs",
+        optimizer="drake-bo",
+        **COMMON,
+        description="ReloPush-BO: depth-first search, prerelocation optimised with Drake from the object's start pose",
+    ),
+    MethodPreset(
+        name="relopush-boss",
+        version=1,
+        sequencer="dfs",
+        optimizer="drake-boss",
+        **COMMON,
+        description="ReloPush-BOSS: depth-first search, prerelocation optimised with Drake from the two BOSS seeds",
+    ),
 ]

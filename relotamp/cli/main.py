@@ -7,7 +7,14 @@ import warnings
 import typer
 
 from relotamp import __version__
-from relotamp.cli import bench_commands, plan_commands, plan_file_commands, plugin_commands, task_commands
+from relotamp.cli import (
+    bench_commands,
+    plan_commands,
+    plan_file_commands,
+    plugin_commands,
+    task_commands,
+    view_commands,
+)
 
 app = typer.Typer(
     name="relotamp",
@@ -49,6 +56,8 @@ app.command("plan")(plan_commands.plan)
 app.command("methods")(plan_commands.methods)
 app.command("verify")(plan_file_commands.verify)
 app.command("export")(plan_file_commands.export)
+app.command("view")(view_commands.view)
+app.command("draw")(view_commands.draw)
 app.command("bench-plan")(bench_commands.bench_plan)
 app.command("bench-primitives")(bench_commands.bench_primitives)
 app.command("bench-graph")(bench_commands.bench_graph)

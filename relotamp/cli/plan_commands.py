@@ -38,7 +38,8 @@ def plan(
     seed: int | None = typer.Option(None, "--seed", help="random seed"),
     output: Path | None = typer.Option(None, "-o", "--output", help="write the plan (JSON)"),
     trajectory: Path | None = typer.Option(None, "--trajectory", help="write the robot trajectory (CSV)"),
-    html: Path | None = typer.Option(None, "--html", help="write a self-contained HTML view (needs a viewer plugin)"),
+    html: Path | None = typer.Option(None, "--html", help="write a self-contained HTML view of the plan"),
+    viewer: str = typer.Option("meshcat", "--viewer", help="viewer plugin for --html"),
     optimizer: str | None = typer.Option(None, "--optimizer", help="override the prerelocation optimiser"),
     sequencer: str | None = typer.Option(None, "--sequencer", help="override the sequencer"),
     transit: str | None = typer.Option(None, "--transit-planner", help="override the transit planner"),
@@ -54,6 +55,10 @@ def plan(
 
     for path in (output, trajectory, html):
         _check_writable(path, force)
+    if html is not None:  # an unknown viewer fails before planning
+        from relotamp.cli.view_commands import create_viewer
+
+        the_viewer = create_viewer(viewer)
     task = load_task(task_file)
     components = {
         k: v
@@ -86,14 +91,7 @@ def plan(
         trajectory.write_text(trajectory_csv(p), encoding="utf-8")
         out.print(f"trajectory written to {trajectory}")
     if html is not None:
-        from relotamp.plugin_manager import default_registry
-
-        registry = default_registry()
-        names = registry.names("viewer")
-        if not names:
-            raise InputError("--html needs a viewer plugin; none is installed")
-        viewer = registry.create("viewer", names[0])
-        viewer.export_html(task, p, html, overwrite=True)
+        the_viewer.export_html(task, p, html, overwrite=True)
         out.print(f"HTML view written to {html}")
 
 

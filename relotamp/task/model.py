@@ -205,7 +205,7 @@ class GoalSpec(_Model):
 class PlannerSettings(_Model):
     """Which method to run and with what budget; `options` go to named components."""
 
-    method: str = Field("relopush-b", min_length=1)
+    method: str = Field("relopush-boss", min_length=1)
     components: dict[str, str] = Field(
         default_factory=dict,
         description="override the method's components: keys primitive, transit_planner, clearing, optimizer, sequencer",

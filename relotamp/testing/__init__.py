@@ -39,7 +39,9 @@ CHECKED_KINDS = {"optimizer": OPTIMIZER_CHECKS, "sequencer": SEQUENCER_CHECKS}
 def _bind(table, factory: Callable[[], Any], registry=None, skip=()) -> list[Check]:
     unknown = set(skip) - {name for name, _ in table}
     if unknown:
-        raise ValueError(f"unknown check name(s) {', '.join(sorted(unknown))}; checks: {', '.join(n for n, _ in table)}")
+        raise ValueError(
+            f"unknown check name(s) {', '.join(sorted(unknown))}; checks: {', '.join(n for n, _ in table)}"
+        )
     if not callable(factory):
         raise TypeError(f"factory must be callable (a class or a function building the component), got {factory!r}")
     return [(name, partial(fn, factory, registry=registry)) for name, fn in table if name not in skip]
@@ -87,30 +89,50 @@ def check_sequencer(factory: Callable[[], Any], *, registry=None, skip=()) -> No
     _run_all("sequencer", sequencer_checks(factory, registry=registry, skip=skip), _label(factory))
 
 
-def _parametrize(make, factories: Mapping[str, Callable[[], Any]], argname: str, registry, skip):
+def _parametrize(make, factories, argname: str, registry, skip, expected_failures):
     import pytest  # only here, so that the check_* functions work without pytest
 
-    params = [
-        pytest.param(check, id=f"{label}-{name}")
-        for label, factory in factories.items()
-        for name, check in make(factory, registry=registry, skip=skip)
-    ]
+    expected_failures = expected_failures or {}
+    unknown = set(expected_failures) - set(factories)
+    if unknown:
+        raise ValueError(f"expected_failures names unknown factories: {', '.join(sorted(unknown))}")
+    params = []
+    for label, factory in factories.items():
+        xfail = dict(expected_failures.get(label, {}))
+        for name, check in make(factory, registry=registry, skip=skip):
+            marks = [pytest.mark.xfail(reason=xfail.pop(name), strict=False)] if name in xfail else []
+            params.append(pytest.param(check, id=f"{label}-{name}", marks=marks))
+        if xfail:
+            raise ValueError(f"expected_failures[{label!r}] names unknown checks: {', '.join(sorted(xfail))}")
     return pytest.mark.parametrize(argname, params)
 
 
 def parametrize_optimizer_checks(
-    factories: Mapping[str, Callable[[], Any]], *, argname: str = "check", registry=None, skip=()
+    factories: Mapping[str, Callable[[], Any]],
+    *,
+    argname: str = "check",
+    registry=None,
+    skip=(),
+    expected_failures: Mapping[str, Mapping[str, str]] | None = None,
 ):
     """A `pytest.mark.parametrize` decorator with one test per (optimiser, check), with ids
-    like `sampled-best-deterministic`; the test receives the check as `argname` and calls it."""
-    return _parametrize(optimizer_checks, factories, argname, registry, skip)
+    like `sampled-best-deterministic`; the test receives the check as `argname` and calls it.
+
+    `factories` maps a label (used in the test ids) to a factory.  `expected_failures`
+    maps a label to {check name: reason}; those tests are marked xfail (not strict)."""
+    return _parametrize(optimizer_checks, factories, argname, registry, skip, expected_failures)
 
 
 def parametrize_sequencer_checks(
-    factories: Mapping[str, Callable[[], Any]], *, argname: str = "check", registry=None, skip=()
+    factories: Mapping[str, Callable[[], Any]],
+    *,
+    argname: str = "check",
+    registry=None,
+    skip=(),
+    expected_failures: Mapping[str, Mapping[str, str]] | None = None,
 ):
     """`parametrize_optimizer_checks` for sequencers."""
-    return _parametrize(sequencer_checks, factories, argname, registry, skip)
+    return _parametrize(sequencer_checks, factories, argname, registry, skip, expected_failures)
 
 
 def check_registered(kind: str, name: str, *, registry=None, skip=(), **options: Any) -> None:

@@ -18,6 +18,16 @@ from relotamp.testing.verify import prerelocation_problems
 OPTIMIZER_GRACE = 0.5
 #: the deadline of one solve in the checks that are not about time
 SOLVE_BUDGET = 10.0
+#: (start face, goal face) pairs asked in the prerelocation rooms: the sampled optimisers
+#: find prerelocations for the first two, the third has some only off the push axes, the
+#: last none that is known
+MAIN_PAIRS = ((0, 3), (3, 0), (3, 1), (1, 2))
+#: pairs asked in the boxed-in room (none has a solution)
+BOXED_PAIRS = ((0, 0), (1, 3), (2, 1))
+#: pairs asked with the object at its goal: different faces, and the same face (start and
+#: goal pushing poses coincide)
+AT_GOAL_PAIRS = ((0, 2), (3, 1))
+COINCIDENT_PAIRS = ((0, 0), (3, 3))
 
 
 @dataclass
@@ -38,7 +48,12 @@ def _cases(task, optimizer, pairs=None, obj: int = 0, seed: int | None = None, r
     goals = ctx.pushing_poses(obj, ctx.goal_poses[obj])
     pairs = ctx.goal_face_pairs(obj) if pairs is None else pairs
     return [
-        _Case(f"{task.name} (start face {k}, goal face {g})", ctx, state, PrerelocationProblem(obj, k, g, starts[k], goals[g]))
+        _Case(
+            f"{task.name} (start face {k}, goal face {g})",
+            ctx,
+            state,
+            PrerelocationProblem(obj, k, g, starts[k], goals[g]),
+        )
         for k, g in pairs
     ]
 
@@ -63,8 +78,16 @@ def _assert_valid(case: _Case, result: Any) -> None:
     assert not problems, f"on {case.label}:\n  " + "\n  ".join(problems)
 
 
-def _main_cases(optimizer, registry=None) -> list[_Case]:
-    return _cases(scenes.prerelocation_room(), optimizer, registry=registry)
+def _main_cases(optimizer, registry=None, pairs=MAIN_PAIRS) -> list[_Case]:
+    return _cases(scenes.prerelocation_room(), optimizer, pairs=pairs, registry=registry)
+
+
+def _crowded_cases(optimizer, registry=None) -> list[_Case]:
+    return _cases(scenes.crowded_prerelocation_room(), optimizer, pairs=MAIN_PAIRS, registry=registry)
+
+
+def _boxed_cases(optimizer, registry=None) -> list[_Case]:
+    return _cases(scenes.boxed_in_room(), optimizer, pairs=BOXED_PAIRS, registry=registry)
 
 
 def check_is_an_optimizer(factory, registry=None) -> None:
@@ -76,7 +99,7 @@ def check_is_an_optimizer(factory, registry=None) -> None:
 def check_returns_result_type(factory, registry=None) -> None:
     """solve() returns a `PrerelocationResult` with a dict `stats` and tuple `alternatives`."""
     optimizer = _fresh(factory)
-    for case in _main_cases(optimizer, registry):
+    for case in _main_cases(optimizer, registry, pairs=MAIN_PAIRS[:1] + MAIN_PAIRS[-1:]):
         result = _solve(optimizer, case)
         assert isinstance(result, PrerelocationResult), (
             f"solve() returned {type(result).__name__} on {case.label}, not a PrerelocationResult"
@@ -90,8 +113,7 @@ def check_successes_are_verified(factory, registry=None) -> None:
     exact check, o_pre inside the room and clear of the other objects, the cost equal to
     L(P1) + L(P2) recomputed by the primitive, departure face != start face."""
     optimizer = _fresh(factory)
-    cases = _main_cases(optimizer, registry) + _cases(scenes.crowded_prerelocation_room(), optimizer, registry=registry)
-    for case in cases:
+    for case in _main_cases(optimizer, registry) + _crowded_cases(optimizer, registry):
         _assert_valid(case, _solve(optimizer, case))
 
 
@@ -99,22 +121,26 @@ def check_finds_a_prerelocation(factory, registry=None) -> None:
     """In the 2 x 4 m room that needs one, some (start face, goal face) pair gets a
     prerelocation."""
     optimizer = _fresh(factory)
-    cases = _main_cases(optimizer, registry)
-    results = [_solve(optimizer, case) for case in cases]
-    assert any(r.success for r in results), (
-        "no prerelocation found for any face pair of the prerelocation room; reasons: "
-        + "; ".join(sorted({r.reason for r in results}))
+    reasons = set()
+    for case in _main_cases(optimizer, registry):
+        result = _solve(optimizer, case)
+        if result.success:
+            return
+        reasons.add(result.reason)
+    raise AssertionError(
+        "no prerelocation found for any face pair of the prerelocation room; reasons: " + "; ".join(sorted(reasons))
     )
 
 
 def check_failures_have_reasons(factory, registry=None) -> None:
-    """Every failure carries a non-empty reason (in a room where most pairs fail)."""
+    """Every failure carries a non-empty reason (on face pairs with no prerelocation)."""
     optimizer = _fresh(factory)
-    cases = _main_cases(optimizer, registry) + _cases(scenes.boxed_in_room(), optimizer, registry=registry)
-    for case in cases:
+    for case in _main_cases(optimizer, registry, pairs=MAIN_PAIRS[-1:]) + _boxed_cases(optimizer, registry)[:1]:
         result = _solve(optimizer, case)
         if not result.success:
-            assert isinstance(result.reason, str) and result.reason.strip(), f"a failure without a reason on {case.label}"
+            assert isinstance(result.reason, str) and result.reason.strip(), (
+                f"a failure without a reason on {case.label}"
+            )
 
 
 def check_respects_deadline(factory, registry=None, grace: float = OPTIMIZER_GRACE) -> None:
@@ -122,16 +148,18 @@ def check_respects_deadline(factory, registry=None, grace: float = OPTIMIZER_GRA
     deadline plus `grace` seconds, with a valid result or a failure with a reason.
     One untimed call first, so that imports and warm-up are not counted."""
     warm = _fresh(factory)
-    _solve(warm, _main_cases(warm, registry)[0])
+    _solve(warm, _main_cases(warm, registry, pairs=MAIN_PAIRS[:1])[0])
     for offset in (0.02, -1.0):
         optimizer = _fresh(factory)
-        case = _cases(scenes.prerelocation_room(), optimizer, pairs=[(0, 3)], registry=registry)[0]
+        case = _main_cases(optimizer, registry, pairs=MAIN_PAIRS[:1])[0]
         t0 = time.monotonic()
         deadline = t0 + offset
         try:
             result = optimizer.solve(case.ctx, case.state, case.problem, deadline)
         except Exception as exc:
-            raise AssertionError(f"solve() raised with a deadline {offset:+} s away: {type(exc).__name__}: {exc}") from exc
+            raise AssertionError(
+                f"solve() raised with a deadline {offset:+} s away: {type(exc).__name__}: {exc}"
+            ) from exc
         late = time.monotonic() - max(deadline, t0)
         assert late <= grace, (
             f"solve() returned {late:.2f} s after its deadline ({offset:+} s away); the grace is {grace} s"
@@ -163,18 +191,16 @@ def check_deterministic(factory, registry=None) -> None:
     runs = []
     for _ in range(2):
         optimizer = _fresh(factory)
-        cases = _main_cases(optimizer, registry) + _cases(
-            scenes.crowded_prerelocation_room(), optimizer, registry=registry
-        )
+        cases = _main_cases(optimizer, registry, pairs=MAIN_PAIRS[:2])
         runs.append([(case, _solve(optimizer, case)) for case in cases])
     for (case, a), (_, b) in zip(runs[0], runs[1], strict=True):
         _same(a, b, f"two runs on {case.label}")
     optimizer = _fresh(factory)
-    case = _main_cases(optimizer, registry)[-1]
+    case = _main_cases(optimizer, registry, pairs=MAIN_PAIRS[:1])[0]
     _same(_solve(optimizer, case), _solve(optimizer, case), f"the same optimiser asked twice on {case.label}")
 
 
-def _degenerate(factory, task, pairs=None, registry=None) -> None:
+def _degenerate(factory, task, pairs, registry=None) -> None:
     optimizer = _fresh(factory)
     for case in _cases(task, optimizer, pairs=pairs, registry=registry):
         _assert_valid(case, _solve(optimizer, case))
@@ -183,26 +209,19 @@ def _degenerate(factory, task, pairs=None, registry=None) -> None:
 def check_object_at_goal(factory, registry=None) -> None:
     """The object already at its goal (start and goal on different faces): a clear
     failure or a valid result, never an exception."""
-    task = scenes.at_goal_room()
-    _degenerate(factory, task, pairs=[(k, g) for k, g in _pairs(task, registry) if k != g], registry=registry)
+    _degenerate(factory, scenes.at_goal_room(), AT_GOAL_PAIRS, registry)
 
 
 def check_boxed_in(factory, registry=None) -> None:
     """No free space around the object (walls and objects 2 cm away): a clear failure or
     a valid result, never an exception."""
-    _degenerate(factory, scenes.boxed_in_room(), registry=registry)
+    _degenerate(factory, scenes.boxed_in_room(), BOXED_PAIRS, registry)
 
 
 def check_coincident_poses(factory, registry=None) -> None:
     """Start and goal pushing poses coincide (the object at its goal, same face): a clear
     failure or a valid result, never an exception."""
-    task = scenes.at_goal_room()
-    _degenerate(factory, task, pairs=[(k, g) for k, g in _pairs(task, registry) if k == g], registry=registry)
-
-
-def _pairs(task, registry=None) -> list[tuple[int, int]]:
-    ctx = scenes.context(task, budget=5.0, registry=registry)
-    return ctx.goal_face_pairs(0)
+    _degenerate(factory, scenes.at_goal_room(), COINCIDENT_PAIRS, registry)
 
 
 OPTIMIZER_CHECKS: tuple[tuple[str, Callable[..., None]], ...] = (

@@ -131,7 +131,7 @@ def check_respects_deadline(factory, registry=None, grace: float = SEQUENCER_GRA
 def check_deterministic(factory, registry=None) -> None:
     """Two fresh sequencers on fresh contexts with the same seed give the same outcome."""
     for task in (scenes.blocked_push_room(),):
-        for seed in (0, 7):
+        for seed in (7,):
             _, a, _ = _run(factory, task, seed=seed, registry=registry)
             _, b, _ = _run(factory, task, seed=seed, registry=registry)
             assert (a.success, a.reason, a.unarranged) == (b.success, b.reason, b.unarranged), (

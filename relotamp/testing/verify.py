@@ -169,9 +169,7 @@ def prerelocation_problems(
         reached = _end_of(ctx, start, word, segs)
         dp, dth = _pose_gap(reached, end)
         if dp > POSE_TOL or dth > POSE_TOL:
-            problems.append(
-                f"{label} ends at {_fmt(reached)}, not at {_fmt(end)} (off by {dp:.2e} m, {dth:.2e} rad)"
-            )
+            problems.append(f"{label} ends at {_fmt(reached)}, not at {_fmt(end)} (off by {dp:.2e} m, {dth:.2e} rad)")
             lengths.append(math.inf)
             continue
         length, _ = ctx.primitive.word_length(start[None], end[None], word, ctx.rho_push)

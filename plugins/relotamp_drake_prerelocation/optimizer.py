@@ -1,0 +1,567 @@
+"""Prerelocation by gradient-based optimisation with Drake (ReloPush-BO and ReloPush-BOSS).
+
+For one problem (object j, start face k, goal face l) and every departure face b != k that
+can push j into its goal, o_pre = (x, y, θ) minimises L(P1) + L(P2) (paper eq. 1-5; the
+program is `model`, the local solves `program`):
+
+1. **Seeds.**  BOSS: the paper's two constructions (P1 = S C with P2 = S, and P1 = S with
+   P2 = C S; `seeds`).  BO: the object's start pose (the paper's uninformed ablation).
+2. **Piecewise-smooth descent** (`_descend`).  The shortest Dubins length is only
+   piecewise smooth: it jumps where the optimal word changes and has kinks where an arc is
+   zero, and every BOSS seed sits on such a point (its pushes are S, S C or C S).  So each
+   local solve holds the two Dubins words fixed and follows their arcs continuously through
+   zero (`words`), with arc >= 0 as constraints.  When a solve ends at a stationary point,
+   the KKT multipliers of the active constraints (non-negative least squares) say whether
+   an arc at zero holds the cost up; if so, that arc's turn direction is flipped (e.g. LSL
+   -> RSL, the neighbouring word across that zero) and the next solve starts there.  When a
+   solve ends elsewhere and the held words are no longer the shortest there, the next solve
+   takes the shortest ones.  At most `max_rounds` solves per descent.  BO's start (the
+   object's pose, P1 of zero length) is far from feasible in a cramped room, so BO first
+   descends the cost alone and then the constrained program from there.  A BOSS seed whose
+   pushes violate the surrogate constraints by more than `max_seed_violation` is not
+   optimised (such seeds hardly ever become feasible locally; it saves most of the time).
+3. **Lazy obstacle constraints** (`_optimise`).  A descent starts with the clearance
+   constraints of the objects near the seed's pushes; objects its result overlaps are added
+   and the descent repeated (at most `constraint_rounds` descents).  A descent is a pure
+   function of its data (poses, faces, seed, room, the objects in its constraints), so it
+   is memoised: when an object far from these pushes moves, nothing is re-optimised.
+4. **Exact check.**  Every optimum and every seed is checked by the planner's exact sweep
+   (`relotamp.planner.prerelocation_checks`, the same gate as the sampler); only accepted
+   ones are returned, cheapest first, the rest as `alternatives`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from relotamp.interfaces import PrerelocationOptimizer, PrerelocationProblem, PrerelocationResult
+from relotamp.planner.context import PlanningContext
+from relotamp.planner.prerelocation_checks import arrival_pushes, departure_pushes, departures_approachable
+from relotamp.planner.state import WorldState
+from relotamp_drake_prerelocation.model import (
+    Body,
+    Evaluation,
+    PrerelocationProgram,
+    carried_points,
+    robot_discs,
+)
+from relotamp_drake_prerelocation.seeds import Seed, boss_seeds, required_turn, start_seed
+from relotamp_drake_prerelocation.words import flip
+
+SOLVER_NAMES = ("snopt", "ipopt", "nlopt")
+SEEDINGS = {"boss": "drake-boss", "start": "drake-bo"}
+#: a point counts as feasible below this constraint violation (m, m^2)
+FEASIBLE_TOL = 1e-6
+#: objects whose bounding disc comes this close (m) to the seed's pushes start in the
+#: clearance constraints; others are added when a result overlaps them
+NEAR = 0.3
+#: a solve that ends this far (m) from feasible ends the descent
+HOPELESS = 0.05
+TIMED_OUT = "the time budget ran out"
+#: a constraint within this of its bound is active (m, m^2)
+ACTIVE_TOL = 1e-5
+#: a multiplier above this (relative to |grad f|) asks for the arc to turn the other way
+MULTIPLIER_TOL = 1e-4
+
+
+@dataclass
+class Descent:
+    """The best point of one seeded descent and what it took."""
+
+    z: np.ndarray
+    cost: float  # true (shortest-path) cost at z
+    violation: float
+    solves: int = 0
+    evaluations: int = 0
+    status: str = "not run"
+    exit_code: int | None = None
+    solve_time: float = 0.0
+    words: tuple[int, int] | None = None
+
+
+@dataclass
+class _Point:
+    z: np.ndarray
+    cost: float
+    violation: float
+
+    def key(self) -> tuple[bool, float]:
+        return (self.violation > FEASIBLE_TOL, self.violation if self.violation > FEASIBLE_TOL else self.cost)
+
+
+@dataclass
+class _Geometry:
+    """Everything about object j and the room that the programs need."""
+
+    box: tuple[np.ndarray, np.ndarray]
+    room: tuple[float, float, float, float]
+    bodies: list[Body]  # per face: robot and carried object, robot frame
+    obstacles: np.ndarray  # (m, 2) bounding-disc centres of every object in the state
+    obstacle_radii: np.ndarray  # (m,)
+    others: list[int] = field(default_factory=list)
+
+
+class DrakePrerelocation(PrerelocationOptimizer):
+    """`seeding="boss"` (ReloPush-BOSS) or `"start"` (ReloPush-BO); `solver` is "snopt",
+    "ipopt" or "nlopt" with `solver_options` passed to it verbatim (Drake option names) and
+    `max_iterations` its iteration cap (NLopt: evaluations / 4).  `max_rounds` local solves
+    per descent, `constraint_rounds` descents while adding violated obstacles,
+    `max_alternatives` verified results returned."""
+
+    def __init__(
+        self,
+        seeding: str = "boss",
+        solver: str = "snopt",
+        solver_options: dict[str, Any] | None = None,
+        max_iterations: int = 20,
+        max_rounds: int = 3,
+        constraint_rounds: int = 3,
+        max_alternatives: int = 6,
+        max_seed_violation: float = 1.0,
+        memo_size: int = 20000,
+    ):
+        if seeding not in SEEDINGS:
+            raise ValueError(f"seeding must be one of {', '.join(map(repr, SEEDINGS))}, got {seeding!r}")
+        if not isinstance(solver, str) or solver.lower() not in SOLVER_NAMES:
+            raise ValueError(f"solver must be one of {', '.join(SOLVER_NAMES)}, got {solver!r}")
+        if solver_options is not None and not isinstance(solver_options, dict):
+            raise ValueError(f"solver_options must be a mapping of option name to value, got {solver_options!r}")
+        for name, value in (
+            ("max_iterations", max_iterations),
+            ("max_rounds", max_rounds),
+            ("constraint_rounds", constraint_rounds),
+            ("max_alternatives", max_alternatives),
+            ("memo_size", memo_size),
+        ):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if (
+            isinstance(max_seed_violation, bool)
+            or not isinstance(max_seed_violation, int | float)
+            or not max_seed_violation > 0
+        ):
+            raise ValueError(f"max_seed_violation must be a positive number (m), got {max_seed_violation!r}")
+        self.seeding = seeding
+        self.name = SEEDINGS[seeding]
+        self.solver = solver.lower()
+        self.solver_options = dict(solver_options or {})
+        self.max_iterations = max_iterations
+        self.max_rounds = max_rounds
+        self.constraint_rounds = constraint_rounds
+        self.max_alternatives = max_alternatives
+        self.max_seed_violation = float(max_seed_violation)
+        self.memo_size = memo_size
+        self._options = None
+        if self.solver_options:
+            # the solver only reads its options when it solves: try them now, so that a
+            # misspelt option is an input error rather than a failure halfway through a plan
+            from relotamp_drake_prerelocation import program  # pydrake, only with solver options
+
+            try:
+                self._options = program.solver_options(self.solver, self.max_iterations, self.solver_options)
+                program.check_options(self.solver, self._options)
+            except (RuntimeError, ValueError, TypeError) as exc:
+                raise ValueError(f"{self.solver} rejected solver_options {self.solver_options}: {exc}") from None
+        self._memo: dict[bytes, Descent] = {}
+        self._geometry_key = None
+        self._geometry: _Geometry | None = None
+        self._box = None
+        self._deadline = float("inf")
+
+    # --- the problem's geometry ---------------------------------------------------------
+    def _geometry_of(self, ctx: PlanningContext, state: WorldState, obj: int) -> _Geometry:
+        key = (id(ctx), state.key(), obj)
+        if self._geometry_key == key and self._geometry is not None:
+            return self._geometry
+        poly = ctx.polygons[obj]
+        xmin, ymin, xmax, ymax = ctx.bounds
+        m = ctx.margin
+        R = poly.circumradius + m
+        box = (np.array([xmin + R, ymin + R, -np.inf]), np.array([xmax - R, ymax - R, np.inf]))
+        fp = ctx.footprint
+        disc_c, disc_r = robot_discs(fp.rear, fp.front, fp.width)
+        obj_c, obj_r = poly.bounding_circle
+        bodies = []
+        for face in range(poly.num_faces):
+            X_RO = ctx.X_RO(obj, face)
+            bodies.append(
+                Body(
+                    points=np.concatenate([ctx.robot_vertices, carried_points(X_RO, poly.vertices)]),
+                    discs=np.concatenate([disc_c, carried_points(X_RO, np.asarray(obj_c)[None])]),
+                    radii=np.array([disc_r] * len(disc_c) + [obj_r]) + m,
+                )
+            )
+        centres, radii = [], []
+        for i in range(len(ctx.names)):
+            c, r = ctx.polygons[i].bounding_circle
+            th = state.poses[i][2]
+            rot = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+            centres.append(state.poses[i][:2] + rot @ np.asarray(c))
+            radii.append(r)
+        geo = _Geometry(
+            box=box,
+            room=(xmin + m, ymin + m, xmax - m, ymax - m),
+            bodies=bodies,
+            obstacles=np.array(centres).reshape(-1, 2),
+            obstacle_radii=np.array(radii),
+            others=[i for i in range(len(ctx.names)) if i != obj],
+        )
+        self._geometry_key, self._geometry = key, geo
+        return geo
+
+    # --- one seeded descent ---------------------------------------------------------------
+    def _points(self, program: PrerelocationProgram, Z: np.ndarray) -> list[_Point]:
+        """True (shortest-path) cost and surrogate constraint violation of many o_pre."""
+        Z = np.asarray(Z, dtype=float).reshape(-1, 3)
+        c, _, _ = program.shortest(Z)
+        inside = np.all((self._box[0] <= Z) & (self._box[1] >= Z), axis=1)
+        return [_Point(Z[i], float(c[i]), program.violation(Z[i]) if inside[i] else np.inf) for i in range(len(Z))]
+
+    def _descend(
+        self, program_module, program: PrerelocationProgram, z0: np.ndarray, relax_key: bytes | None
+    ) -> Descent:
+        """Local solves from z0 with the word pair held fixed, switching the turn direction
+        of an arc whose `arc >= 0` constraint ends active with a positive multiplier.
+        With `relax_key` (BO), descend the cost alone first (no room or clearance rows;
+        memoised under that key) and start the constrained descent where that ends."""
+        z = np.clip(np.asarray(z0, dtype=float), self._box[0], self._box[1])
+        best = self._points(program, z)[0]
+        out = Descent(best.z, best.cost, best.violation)
+        if relax_key is not None:
+            first = self._memo.get(relax_key)
+            if first is None:
+                first = self._solves(program_module, program.unconstrained(), z, Descent(z, np.inf, np.inf), None)
+                if first.status != TIMED_OUT:
+                    self._memo[relax_key] = first
+            out.solves, out.evaluations, out.solve_time = first.solves, first.evaluations, first.solve_time
+            z = np.clip(first.z, self._box[0], self._box[1])
+            here = self._points(program, z)[0]
+            best = min(best, here, key=_Point.key)
+        elif best.violation > self.max_seed_violation:
+            out.status = "not run: the seed's pushes are too far from feasible"
+            return out
+        return self._solves(program_module, program, z, out, best)
+
+    def _solves(
+        self, program_module, program: PrerelocationProgram, z, out: Descent, best: _Point | None, rounds: int = 0
+    ) -> Descent:
+        """The loop of fixed-word solves from z (see `_descend`); `best` is the best point
+        so far (None: the unconstrained phase, which keeps the last point)."""
+        words = program.best_words(z)
+        branch = _arcs_of(program, z, words)
+        seen = set()
+        last = z
+        for _ in range(rounds or self.max_rounds):
+            if time.monotonic() >= self._deadline:
+                out.status = TIMED_OUT
+                break
+            seen.add(words)
+            layout = program.layout(z, words, branch)
+            sol = program_module.solve_fixed_words(
+                program, words, branch, layout, z, self._box, self.solver, self._options
+            )
+            out.solves += 1
+            out.evaluations += sol.evaluations
+            out.solve_time += sol.wall_time
+            out.status, out.exit_code, out.words = sol.status, sol.exit_code, words
+            last = sol.z
+            here = self._points(program, sol.z)[0] if best is not None else None
+            if here is not None and here.key() < best.key():
+                best = here
+            nxt = None
+            if sol.status not in ("kInfeasibleConstraints", "kIterationLimit"):
+                # a stationary point of this word pair: does an arc at zero want to turn
+                # the other way?
+                e = program.evaluate(sol.z, words, branch, layout)
+                flips = _flips(e, program.bounds(words, layout), sol.z, self._box)
+                if flips:
+                    nxt = list(words)
+                    for i in flips:
+                        nxt[i // 2] = flip(nxt[i // 2], i % 2)
+                    nxt = tuple(nxt)
+                    branch = tuple(0.0 if i in flips else float(e.arcs[i]) / program.radius for i in range(4))
+            if here is not None and here.violation > HOPELESS and (out.solves > 1 or sol.status == "kIterationLimit"):
+                break  # far from feasible: one change of words from the seed at most
+            if nxt is None and program.best_words(sol.z) != words:
+                # the held words are no longer the shortest where the solve ended
+                nxt = program.best_words(sol.z)
+                branch = _arcs_of(program, sol.z, nxt)
+            if nxt is None or nxt in seen:
+                break
+            words, z = nxt, sol.z
+        if best is None:
+            out.z = last
+        else:
+            out.z, out.cost, out.violation = best.z, best.cost, best.violation
+        return out
+
+    def _optimise(self, program_module, geo: _Geometry, program: PrerelocationProgram, seed: Seed):
+        """Descents from `seed`, adding the objects the result's pushes overlap (by the
+        surrogate discs) as clearance constraints.  Returns the last descent, the number
+        of obstacles in its constraints and whether every descent came from the memo."""
+        full = program.with_obstacles(geo.obstacles[geo.others], geo.obstacle_radii[geo.others])
+        others = np.asarray(geo.others, dtype=int)
+        # start with the objects near the seed's pushes; add the ones a result overlaps
+        active = sorted(others[full.obstacles_near(seed.z, NEAR)].tolist())
+        # everything a descent depends on, so that the memo is a pure function
+        base = b"".join(
+            np.asarray(a, dtype=float).round(9).tobytes()
+            for a in (
+                program.p_s,
+                program.p_g,
+                program.X_OR_k,
+                program.X_OR_b,
+                seed.z,
+                geo.box,
+                geo.room,
+                program.body1.points,
+                program.body1.radii,
+                program.body2.points,
+                program.body2.radii,
+                [program.radius, program.min_push],
+            )
+        )
+        cached = True
+        descent = None
+        for _ in range(self.constraint_rounds):
+            prog = program.with_obstacles(geo.obstacles[active], geo.obstacle_radii[active])
+            key = base + prog.obstacles.round(9).tobytes() + prog.obstacle_radii.round(9).tobytes()
+            descent = self._memo.get(key)
+            if descent is None:
+                cached = False
+                relax = base + b"unconstrained" if seed.kind == "start" else None
+                descent = self._descend(program_module, prog, seed.z, relax)
+                if descent.status != TIMED_OUT:  # a cut descent may go further with more time
+                    if len(self._memo) >= self.memo_size:
+                        self._memo.clear()
+                    self._memo[key] = descent
+            if descent.violation > HOPELESS:
+                break  # not even the room constraints hold: more obstacles will not help
+            hit = full.obstacles_hit(descent.z)
+            new = sorted(set(others[hit].tolist()) - set(active))
+            if not new:
+                break
+            active = sorted(active + new)
+        return descent, len(active), cached
+
+    # --- the optimiser ------------------------------------------------------------------------
+    def solve(
+        self, ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem, deadline: float
+    ) -> PrerelocationResult:
+        t0 = time.monotonic()
+        from relotamp_drake_prerelocation import program  # pydrake, only when an optimiser runs
+
+        if self._options is None:
+            self._options = program.solver_options(self.solver, self.max_iterations, self.solver_options)
+        self._deadline = deadline
+        j, k, g = problem.obj, problem.start_face, problem.goal_face
+        K = ctx.polygons[j].num_faces
+        pairs = set(ctx.goal_face_pairs(j))
+        faces = [b for b in range(K) if b != k and (b, g) in pairs]
+        if not faces:
+            return self._fail("no other face can push the object into its goal", t0)
+        geo = self._geometry_of(ctx, state, j)
+        self._box = geo.box
+        if (geo.box[0][:2] > geo.box[1][:2]).any():
+            return self._fail("the room is too small for the object", t0)
+        X_OR = ctx.pushing_poses(j, np.zeros(3))
+        runs: list[dict[str, Any]] = []
+        cands: list[tuple[np.ndarray, int, int]] = []  # (o_pre, face b, run index or -1 for a seed)
+        timed_out = False
+        unseeded: list[int] = []
+        for b in faces:
+            prog = PrerelocationProgram(
+                ctx.primitive,
+                ctx.rho_push,
+                np.asarray(problem.start_pose, dtype=float),
+                np.asarray(problem.goal_pose, dtype=float),
+                X_OR[k],
+                X_OR[b],
+                geo.room,
+                geo.bodies[k],
+                geo.bodies[b],
+                np.zeros((0, 2)),
+                np.zeros(0),
+                min_push=ctx.resolution,
+            )
+            seeds = (
+                boss_seeds(problem.start_pose, problem.goal_pose, X_OR[k], X_OR[b], ctx.rho_push)
+                if self.seeding == "boss"
+                else []
+            )
+            if self.seeding == "start":
+                seeds = [start_seed(state.poses[j], problem.start_pose, ctx.resolution)]
+            elif not seeds:
+                unseeded.append(b)  # neither construction exists (a straight would be negative)
+            for seed in seeds:
+                if time.monotonic() >= deadline:
+                    timed_out = True
+                    break
+                t1 = time.monotonic()
+                descent, n_obstacles, cached = self._optimise(program, geo, prog, seed)
+                seed_cost = float(prog.shortest(seed.z[None])[0][0])
+                record = {
+                    "departure_face": b,
+                    "seed": seed.kind,
+                    "seed_cost": _num(seed_cost),
+                    "optimum_cost": _num(descent.cost),
+                    "solver": self.solver,
+                    "status": descent.status,
+                    "exit_code": descent.exit_code,
+                    "solves": descent.solves,
+                    "evaluations": descent.evaluations,
+                    "constraint_violation": _num(descent.violation),
+                    "obstacle_constraints": n_obstacles,
+                    "memoised": cached,
+                    "wall_time": time.monotonic() - t1,
+                }
+                if seed.kind != "start":
+                    turn = required_turn(problem.start_pose, problem.goal_pose, X_OR[k], X_OR[b], 1)
+                    record["seed_construction_cost"] = _num(seed.cost)
+                    record["seed_arc"] = _num(seed.arc)
+                    # every prerelocation turns the object by the same angle mod 2π
+                    record["rotation_lower_bound"] = _num(ctx.rho_push * min(turn, 2 * np.pi - turn))
+                    record["theorem_bound"] = _num(seed.bound)
+                    record["seed_excess"] = _num(seed_cost - descent.cost)
+                runs.append(record)
+                cands.append((descent.z, b, len(runs) - 1))
+                cands.append((seed.z, b, -1))
+            if timed_out:
+                break
+        results = self._verified(ctx, state, problem, cands, runs)
+        stats = {
+            "optimizer": self.name,
+            "solver": self.solver,
+            "optimizations": len(runs),
+            "faces_without_seed": unseeded,
+            "candidates": len(results),
+            "cost": _num(results[0].cost) if results else None,
+            "wall_time": time.monotonic() - t0,
+            "runs": runs,
+        }
+        if not results:
+            if timed_out and not runs:
+                reason = "the time budget ran out before any optimisation"
+            elif not runs:
+                reason = "no departure face has a BOSS seed (both constructions need a negative straight)"
+            else:
+                reason = (
+                    "no optimised prerelocation passes the exact check (both pushes free, departure face reachable)"
+                )
+            return PrerelocationResult(False, reason=reason, stats={**stats, "status": reason})
+        results = [
+            PrerelocationResult(True, r.o_pre, r.departure_face, r.p1, r.p2, r.cost, stats=stats) for r in results
+        ]
+        first = results[0]
+        return PrerelocationResult(
+            True,
+            first.o_pre,
+            first.departure_face,
+            first.p1,
+            first.p2,
+            first.cost,
+            stats=stats,
+            alternatives=tuple(results[1 : self.max_alternatives]),
+        )
+
+    def _verified(self, ctx, state, problem, cands, runs) -> list[PrerelocationResult]:
+        """The candidates the exact check accepts, cheapest first, without duplicates."""
+        if not cands:
+            return []
+        j, k, g = problem.obj, problem.start_face, problem.goal_face
+        Z = np.array([c[0] for c in cands], dtype=float)
+        Z[:, 2] = np.pi - np.mod(np.pi - Z[:, 2], 2 * np.pi)
+        faces = np.array([c[1] for c in cands])
+        at = ctx.pushing_poses(j, Z)  # (C, K, 3)
+        rows = np.arange(len(Z))
+        depart = at[rows, faces]
+        p1 = arrival_pushes(ctx, state, j, at[:, k], np.full(len(Z), k))
+        p2 = departure_pushes(ctx, state, j, depart, faces, np.full(len(Z), g))
+        ok = p1.free() & p2.free() & (p1.length > 1e-9)
+        if ok.any():
+            ok[ok] &= departures_approachable(ctx, state, j, depart[ok])
+        for i, (_, _, run) in enumerate(cands):
+            if run >= 0:
+                runs[run]["verified"] = bool(ok[i])
+                runs[run]["verified_cost"] = _num(p1.length[i] + p2.length[i]) if ok[i] else None
+        order = sorted(np.nonzero(ok)[0].tolist(), key=lambda i: (round(float(p1.length[i] + p2.length[i]), 9), i))
+        out: list[PrerelocationResult] = []
+        for i in order:
+            if any(
+                r.departure_face == faces[i]
+                and np.abs(r.o_pre[:2] - Z[i, :2]).max() < 1e-3
+                and abs(np.angle(np.exp(1j * (r.o_pre[2] - Z[i, 2])))) < 1e-3
+                for r in out
+            ):
+                continue
+            out.append(
+                PrerelocationResult(
+                    True,
+                    o_pre=Z[i],
+                    departure_face=int(faces[i]),
+                    p1=(int(p1.word[i]), p1.segments[i]),
+                    p2=(int(p2.word[i]), p2.segments[i]),
+                    cost=float(p1.length[i] + p2.length[i]),
+                )
+            )
+        return out
+
+    def _fail(self, reason: str, t0: float) -> PrerelocationResult:
+        return PrerelocationResult(
+            False,
+            reason=reason,
+            stats={"optimizer": self.name, "solver": self.solver, "status": reason, "wall_time": time.monotonic() - t0},
+        )
+
+
+def _arcs_of(program: PrerelocationProgram, z: np.ndarray, words: tuple[int, int]) -> tuple[float, ...]:
+    """The four arc angles (rad, in [0, 2π)) of a word pair at z: the branch to follow."""
+    _, (seg1, *_), (seg2, *_) = program.segments(z, words)
+    return tuple(float(a) / program.radius for a in (seg1[0], seg1[2], seg2[0], seg2[2]))
+
+
+def _nnls(M: np.ndarray, b: np.ndarray, iterations: int = 10) -> np.ndarray:
+    """x >= 0 minimising |M x - b| for a few columns (drop the negative ones and refit)."""
+    keep = list(range(M.shape[1]))
+    x = np.zeros(M.shape[1])
+    for _ in range(iterations):
+        x[:] = 0.0
+        if not keep:
+            break
+        x[keep] = np.linalg.lstsq(M[:, keep], b, rcond=None)[0]
+        if (x[keep] >= 0).all():
+            break
+        keep = [i for i in keep if x[i] > 0]
+    return np.maximum(x, 0.0)
+
+
+def _flips(e: Evaluation, bounds: tuple[np.ndarray, np.ndarray], z: np.ndarray, box) -> list[int]:
+    """The arcs (0, 1: P1 first, last; 2, 3: P2 first, last) at zero whose constraint
+    arc >= 0 holds the cost up: KKT multipliers of the active constraints by non-negative
+    least squares, grad f = sum_i lambda_i grad g_i (upper bounds with the sign flipped)."""
+    active_arcs = [i for i in range(4) if e.arcs[i] < ACTIVE_TOL]
+    if not active_arcs:
+        return []
+    lo, hi = bounds
+    lower = np.nonzero(e.g - lo < ACTIVE_TOL)[0]
+    upper = np.nonzero(hi - e.g < ACTIVE_TOL)[0]
+    lower = [i for i in lower.tolist() if i >= 4]  # arcs go first, in `active_arcs` order
+    rows = [e.J[i] for i in active_arcs] + [e.J[i] for i in lower] + [-e.J[i] for i in upper.tolist()]
+    for i in range(3):
+        if z[i] - box[0][i] < ACTIVE_TOL:
+            rows.append(np.eye(3)[i])
+        if box[1][i] - z[i] < ACTIVE_TOL:
+            rows.append(-np.eye(3)[i])
+    lam = _nnls(np.array(rows).T, e.grad)
+    scale = max(1.0, float(np.linalg.norm(e.grad)))
+    return [i for n, i in enumerate(active_arcs) if lam[n] > MULTIPLIER_TOL * scale]
+
+
+def _num(x: float) -> float | None:
+    """A JSON-safe float (None for inf / NaN)."""
+    x = float(x)
+    return x if np.isfinite(x) else None

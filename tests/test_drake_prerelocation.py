@@ -1,0 +1,332 @@
+"""The Drake prerelocation optimisers (ReloPush-BO, ReloPush-BOSS) and their presets."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from cli_helpers import run_cli
+from conftest import DATA
+from relotamp_drake_prerelocation.model import PrerelocationProgram
+from relotamp_drake_prerelocation.optimizer import DrakePrerelocation
+from relotamp_drake_prerelocation.seeds import boss_seeds, rotated_goal
+from relotamp_drake_prerelocation.words import CSC_TURNS, csc
+from relotamp_dubins.primitive import DubinsPrimitive
+from relotamp_sampled_prerelocation.sampler import AxisSampledPrerelocation
+
+from relotamp.errors import InputError
+from relotamp.interfaces import PrerelocationProblem, integrate_pieces
+from relotamp.plan.verifier import verify_plan
+from relotamp.planner.planner import build_context, plan_task
+from relotamp.task.loader import load_task, task_from_document
+from relotamp.task.model import PlannerSettings
+
+ROOM = DATA / "rooms" / "needs_prerelocation.yaml"
+#: (start face, goal face) problems of needs_prerelocation.yaml that have a prerelocation
+SOLVABLE = [(0, 3), (3, 0)]
+
+
+@pytest.fixture(scope="module")
+def room():
+    task = load_task(ROOM)
+    ctx = build_context(task, method="relopush-boss")
+    return task, ctx
+
+
+def problem(ctx, k, l_face, state=None):
+    state = state or ctx.start_state
+    starts = ctx.pushing_poses(0, state.poses[0])
+    goals = ctx.pushing_poses(0, ctx.goal_poses[0])
+    return PrerelocationProblem(0, k, l_face, starts[k], goals[l_face])
+
+
+def solve(ctx, k, l_face, **options):
+    return DrakePrerelocation(**options).solve(ctx, ctx.start_state, problem(ctx, k, l_face), time.monotonic() + 30)
+
+
+# --- planning -----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("method", ["relopush-boss", "relopush-bo"])
+def test_presets_plan_with_a_verified_prerelocation(method):
+    task = load_task(ROOM)
+    result = plan_task(task, method=method, budget=30)
+    assert result.success, result.message
+    assert verify_plan(task, result.plan).ok
+    kinds = [a.kind for a in result.plan.actions]
+    assert kinds == ["transit", "prerelocation", "transit", "push"]
+    assert result.plan.meta.method == f"{method}-v1"
+    optimizer = "drake-boss" if method == "relopush-boss" else "drake-bo"
+    assert result.plan.meta.components["optimizer"].name == optimizer
+    records = result.plan.meta.optimizer_records
+    assert records and all(r["optimizer"] == optimizer and r["solver"] == "snopt" for r in records)
+    runs = [run for r in records for run in r["runs"]]
+    assert runs
+    for run in runs:
+        assert {"seed", "seed_cost", "optimum_cost", "status", "solves", "evaluations", "wall_time"} <= set(run)
+        if method == "relopush-boss":
+            assert run["seed"] in ("sc-s", "s-cs")
+            assert {"theorem_bound", "seed_excess", "seed_construction_cost"} <= set(run)
+        else:
+            assert run["seed"] == "start"
+
+
+def test_boss_is_the_default_method():
+    assert PlannerSettings().method == "relopush-boss"
+
+
+def test_boss_improves_on_its_seed_and_on_the_sampled_best(room):
+    _, ctx = room
+    for k, l_face in SOLVABLE:
+        boss = solve(ctx, k, l_face)
+        sampled = AxisSampledPrerelocation(rule="best").solve(
+            ctx, ctx.start_state, problem(ctx, k, l_face), time.monotonic() + 30
+        )
+        assert boss.success and sampled.success
+        assert boss.cost <= sampled.cost - 0.1  # here the optimum is clearly shorter
+        run = min(
+            (r for r in boss.stats["runs"] if r.get("verified")),
+            key=lambda r: r["verified_cost"],
+        )
+        assert run["verified_cost"] == pytest.approx(boss.cost)
+        assert boss.cost <= run["seed_cost"] + 1e-9
+        # the exact check agrees with the returned paths
+        assert sum(boss.p1[1]) + sum(boss.p2[1]) == pytest.approx(boss.cost)
+        for alt in boss.alternatives:
+            assert alt.success and alt.cost >= boss.cost
+
+
+def test_theorem_bound(room):
+    # Theorem IV.1: every prerelocation turns by the same angle, so its cost is at least the
+    # rotation lower bound, and a seed exceeds any optimum by at most L(S1) + L(S2) (plus
+    # the difference when the seed has to turn the long way round)
+    _, ctx = room
+    checked = 0
+    for k, l_face in ctx.goal_face_pairs(0):
+        for run in solve(ctx, k, l_face).stats["runs"]:
+            assert run["optimum_cost"] >= run["rotation_lower_bound"] - 1e-9
+            assert run["seed_cost"] <= run["seed_construction_cost"] + 1e-9
+            slack = run["seed_arc"] - run["rotation_lower_bound"]
+            assert run["seed_excess"] <= run["theorem_bound"] + slack + 1e-9
+            checked += 1
+    assert checked
+
+
+def test_bad_solver_name_is_a_value_error_at_construction():
+    with pytest.raises(ValueError, match="solver must be one of snopt, ipopt, nlopt"):
+        DrakePrerelocation(solver="cplex")
+    with pytest.raises(ValueError, match="max_iterations"):
+        DrakePrerelocation(max_iterations=0)
+    with pytest.raises(InputError, match="drake-boss.*solver must be one of"):
+        plan_task(load_task(ROOM), method="relopush-boss", options={"drake-boss": {"solver": "cplex"}})
+    with pytest.raises(ValueError, match="snopt rejected solver_options"):
+        DrakePrerelocation(solver_options={"Bogus option": 1})
+    DrakePrerelocation(solver="ipopt", solver_options={"tol": 1e-5})  # a real one is fine
+
+
+@pytest.mark.parametrize("solver", ["snopt", "ipopt"])
+def test_solver_selection(room, solver):
+    _, ctx = room
+    result = solve(ctx, 0, 3, solver=solver)
+    assert result.success, result.reason
+    assert result.stats["solver"] == solver
+    assert all(run["solver"] == solver for run in result.stats["runs"])
+
+
+def test_solver_option_from_the_command_line():
+    result = run_cli("plan", ROOM, "--method", "relopush-boss", "--option", "drake-boss.solver=ipopt")
+    assert result.exit_code == 0, result.output
+
+
+def test_deterministic(room):
+    _, ctx = room
+    a, b = solve(ctx, 0, 3), solve(ctx, 0, 3)
+    optimizer = DrakePrerelocation()
+    c = optimizer.solve(ctx, ctx.start_state, problem(ctx, 0, 3), time.monotonic() + 30)
+    d = optimizer.solve(ctx, ctx.start_state, problem(ctx, 0, 3), time.monotonic() + 30)  # memoised
+    for other in (b, c, d):
+        assert other.cost == a.cost and other.departure_face == a.departure_face
+        assert np.array_equal(other.o_pre, a.o_pre)
+        assert other.p1[0] == a.p1[0] and np.array_equal(other.p1[1], a.p1[1])
+        assert [x.cost for x in other.alternatives] == [x.cost for x in a.alternatives]
+    assert all(run["memoised"] for run in d.stats["runs"])
+
+
+# --- degenerate problems ---------------------------------------------------------------------------
+
+
+def _task(objects, goals, width=2.0, height=4.0):
+    return task_from_document(
+        {
+            "name": "degenerate",
+            "workspace": {"width": width, "height": height},
+            "robot": {"start": [width - 0.5, height / 2, 1.5708]},
+            "objects": [{"name": n, "pose": list(p)} for n, p in objects],
+            "goals": [{"name": n, "pose": list(p)} for n, p in goals],
+        },
+        "test",
+    )
+
+
+def test_object_at_its_goal_gives_a_result_not_an_error():
+    ctx = build_context(_task([("A", (1.0, 2.0, 0.0))], [("A", (1.0, 2.0, 0.0))]), method="relopush-boss")
+    for seeding in ("boss", "start"):
+        result = DrakePrerelocation(seeding=seeding).solve(
+            ctx, ctx.start_state, problem(ctx, 0, 2), time.monotonic() + 30
+        )
+        assert isinstance(result.success, bool)
+        assert result.success or result.reason
+
+
+def test_no_free_space_is_a_clear_failure():
+    # A sits in a corner walled in by B and C: no push of A goes anywhere
+    objects = [("A", (0.12, 0.12, 0.0)), ("B", (0.32, 0.12, 0.0)), ("C", (0.12, 0.32, 0.0))]
+    goals = [("A", (1.6, 1.6, 0.0)), ("B", (0.32, 1.6, 0.0)), ("C", (1.6, 0.32, 0.0))]
+    ctx = build_context(_task(objects, goals, 2.0, 2.0), method="relopush-boss")
+    for seeding in ("boss", "start"):
+        result = DrakePrerelocation(seeding=seeding).solve(
+            ctx, ctx.start_state, problem(ctx, 0, 0), time.monotonic() + 30
+        )
+        assert not result.success
+        assert result.reason and result.stats["status"] == result.reason
+
+
+def test_expired_deadline_is_a_clear_failure(room):
+    _, ctx = room
+    result = DrakePrerelocation().solve(ctx, ctx.start_state, problem(ctx, 0, 3), time.monotonic() - 1)
+    assert not result.success and "time budget" in result.reason
+
+
+# --- the program ------------------------------------------------------------------------------------
+
+
+def test_csc_words_match_the_primitive():
+    rng = np.random.default_rng(3)
+    primitive = DubinsPrimitive()
+    checked = 0
+    for _ in range(300):
+        A = rng.uniform([-3, -3, -4], [3, 3, 4])
+        B = rng.uniform([-3, -3, -4], [3, 3, 4])
+        for w in CSC_TURNS:
+            length, segments = primitive.word_length(A, B, w, 1.43)
+            if not np.isfinite(length[0]) or (segments[0, [0, 2]] < 1e-3).any() or segments[0, 1] < 1e-3:
+                continue
+            seg, dA, dB, _, _, _ = csc(A, B, 1.43, w)
+            _, gA, gB = primitive.word_length_gradient(A, B, w, 1.43)
+            assert seg == pytest.approx(segments[0], abs=1e-9)
+            assert dA.sum(axis=0) == pytest.approx(gA[0], abs=1e-7)
+            assert dB.sum(axis=0) == pytest.approx(gB[0], abs=1e-7)
+            checked += 1
+    assert checked > 500
+
+
+def _program(ctx, k, l_face, b, obstacles=((0.8, 2.8), (1.5, 1.2))):
+    opt = DrakePrerelocation()
+    geo = opt._geometry_of(ctx, ctx.start_state, 0)
+    X_OR = ctx.pushing_poses(0, np.zeros(3))
+    p = problem(ctx, k, l_face)
+    return PrerelocationProgram(
+        ctx.primitive,
+        ctx.rho_push,
+        p.start_pose,
+        p.goal_pose,
+        X_OR[k],
+        X_OR[b],
+        geo.room,
+        geo.bodies[k],
+        geo.bodies[b],
+        np.array(obstacles, dtype=float),
+        np.full(len(obstacles), 0.1),
+        min_push=ctx.resolution,
+    )
+
+
+def test_gradients_given_to_drake_match_central_differences(room):
+    from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+    from relotamp_drake_prerelocation.program import drake_functions
+
+    _, ctx = room
+    rng = np.random.default_rng(7)
+    for k, l_face, b in [(0, 3, 3), (3, 0, 0), (1, 2, 3)]:
+        prog = _program(ctx, k, l_face, b)
+        for _ in range(3):
+            z = rng.uniform([0.4, 0.6, -np.pi], [1.6, 3.4, np.pi])
+            words = prog.best_words(z)
+            e = prog.evaluate(z, words, None, prog.layout(z, words))
+            branch = tuple(e.arcs / prog.radius)
+            f, g, _ = drake_functions(prog, words, branch, prog.layout(z, words))
+            zad = InitializeAutoDiff(z.reshape(-1, 1)).reshape(-1)
+            fad, gad = f(zad), g(zad)
+            grad, jac = np.array(fad.derivatives()), ExtractGradient(gad)
+            assert fad.value() == pytest.approx(f(z)) and ExtractValue(gad).reshape(-1) == pytest.approx(g(z))
+            h = 1e-6
+            for i in range(3):
+                dz = np.eye(3)[i] * h
+                assert grad[i] == pytest.approx((f(z + dz) - f(z - dz)) / (2 * h), abs=1e-5)
+                assert jac[:, i] == pytest.approx((g(z + dz) - g(z - dz)) / (2 * h), abs=1e-5)
+
+
+def test_sampled_poses_follow_the_pushes(room):
+    _, ctx = room
+    prog = _program(ctx, 0, 3, 3)
+    z = np.array([0.7, 1.9, 0.4])
+    words = prog.best_words(z)
+    P, _, S1 = prog.sample_poses(z, words, None, prog.layout(z, words))
+    A, _, B, _ = prog.end_poses(z)
+    for got, want in ((P[S1 - 1], A), (P[S1], B), (P[-1], prog.p_g)):
+        assert got[:2] == pytest.approx(want[:2], abs=1e-9)
+        assert np.cos(got[2] - want[2]) == pytest.approx(1.0)
+    # every sample lies on the primitive's own path
+    for start, word, samples in ((prog.p_s, words[0], P[:S1]), (B, words[1], P[S1:])):
+        segs = prog.segments(z, words)[1 if start is prog.p_s else 2][0]
+        dense = ctx.primitive.sample_batch(start[None], np.array([word]), segs[None], ctx.rho_push, 0.001)[0]
+        gap = np.hypot(*(samples[:, None, :2] - dense[None, :, :2]).transpose(2, 0, 1)).min(axis=1)
+        assert gap.max() < 1e-3
+
+
+def test_boss_seeds_are_the_papers_constructions(room):
+    _, ctx = room
+    X_OR = ctx.pushing_poses(0, np.zeros(3))
+    r = ctx.rho_push
+    primitive = ctx.primitive
+    found = 0
+    for k, l_face in ctx.goal_face_pairs(0):
+        p = problem(ctx, k, l_face)
+        for b in range(4):
+            if b == k:
+                continue
+            for seed in boss_seeds(p.start_pose, p.goal_pose, X_OR[k], X_OR[b], r):
+                found += 1
+                s1, s2 = seed.straights
+                A = ctx.pushing_poses(0, seed.z)[k]
+                B = ctx.pushing_poses(0, seed.z)[b]
+                if seed.kind == "sc-s":  # P2 is the straight into the goal, P1 = S then C
+                    assert np.allclose(B[:2] + s2 * np.array([np.cos(B[2]), np.sin(B[2])]), p.goal_pose[:2])
+                    assert primitive.shortest(B, p.goal_pose, r).length[0] == pytest.approx(s2, abs=1e-9)
+                else:  # P1 is the straight from the start, P2 = C then S
+                    assert np.allclose(p.start_pose[:2] + s1 * np.array([np.cos(A[2]), np.sin(A[2])]), A[:2])
+                    assert primitive.shortest(p.start_pose, A, r).length[0] == pytest.approx(s1, abs=1e-9)
+                # three-point form: rotated about o_pre, P1 and P2 are one S-C-S curve
+                # from the start pose to the rotated goal, whose only arc is the rotation
+                end = integrate_pieces(p.start_pose, np.array(0.0), np.array(s1))
+                end = integrate_pieces(end, np.array(seed.turn / r), np.array(seed.arc))
+                end = integrate_pieces(end, np.array(0.0), np.array(s2))
+                goal = rotated_goal(seed.z, p.goal_pose, X_OR[k], X_OR[b])
+                assert end[:2] == pytest.approx(goal[:2], abs=1e-9)
+                assert np.cos(end[2] - goal[2]) == pytest.approx(1.0)
+                assert seed.cost == pytest.approx(s1 + seed.arc + s2)
+                # and the exact cost of the seed is at most the construction's
+                total = (
+                    primitive.shortest(p.start_pose, A, r).length[0] + primitive.shortest(B, p.goal_pose, r).length[0]
+                )
+                assert total <= seed.cost + 1e-9
+    assert found > 0
+
+
+def test_hooks_do_not_import_pydrake():
+    code = "import sys, relotamp_drake_prerelocation.hooks; print('pydrake' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
