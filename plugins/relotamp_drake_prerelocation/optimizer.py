@@ -408,6 +408,8 @@ class DrakePrerelocation(PrerelocationOptimizer):
                     "departure_face": b,
                     "seed": seed.kind,
                     "seed_cost": _num(seed_cost),
+                    "seed_pose": [float(v) for v in seed.z],
+                    "optimum_pose": [float(v) for v in descent.z],
                     "optimum_cost": _num(descent.cost),
                     "solver": self.solver,
                     "status": descent.status,
