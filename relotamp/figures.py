@@ -289,14 +289,19 @@ def _prerelocation_action(plan: Plan, which: str | int | None) -> int:
     raise InputError(f"no prerelocation of {text!r} in the plan; prerelocated objects: {names}")
 
 
-def _seed_poses(plan: Plan, obj: str) -> tuple[tuple[str, np.ndarray], ...]:
+def _seed_poses(plan: Plan, obj: str, start_face: int | None = None, departure_face: int | None = None):
     """Seeds named in the optimiser's records of `obj`: any record or run (the entries of
-    a record's `runs`) with a `seed_pose` [x, y, theta]; labelled by its `seed` kind."""
+    a record's `runs`) with a `seed_pose` [x, y, theta]; labelled by its `seed` kind.  With
+    faces given, only the records of that problem (start face) and departure face."""
     seeds = []
     for rec in plan.meta.optimizer_records:
         if rec.get("object") != obj:
             continue
+        if start_face is not None and rec.get("start_face", start_face) != start_face:
+            continue
         for run in [rec, *(r for r in rec.get("runs", []) if isinstance(r, dict))]:
+            if departure_face is not None and run.get("departure_face", departure_face) != departure_face:
+                continue
             pose = run.get("seed_pose")
             if isinstance(pose, list | tuple) and len(pose) >= 2 and all(isinstance(v, int | float) for v in pose):
                 p = np.array([*pose[:3], *([0.0] * (3 - len(pose[:3])))], dtype=float)
@@ -374,7 +379,7 @@ def cost_landscape(
         o_pre=o_pre,
         cost_at_o_pre=float(total[-1]),
         plan_cost=float(act.length + plan.actions[nxt].length),
-        seeds=_seed_poses(plan, act.object),
+        seeds=_seed_poses(plan, act.object, k, b),
     )
 
 
