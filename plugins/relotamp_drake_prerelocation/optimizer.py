@@ -458,17 +458,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
         results = [
             PrerelocationResult(True, r.o_pre, r.departure_face, r.p1, r.p2, r.cost, stats=stats) for r in results
         ]
-        first = results[0]
-        return PrerelocationResult(
-            True,
-            first.o_pre,
-            first.departure_face,
-            first.p1,
-            first.p2,
-            first.cost,
-            stats=stats,
-            alternatives=tuple(results[1 : self.max_alternatives]),
-        )
+        return PrerelocationResult.ranked(results[: self.max_alternatives], stats)
 
     def _verified(self, ctx, state, problem, cands, runs) -> list[PrerelocationResult]:
         """The candidates the exact check accepts, cheapest first, without duplicates."""

@@ -128,17 +128,7 @@ class AxisSampledPrerelocation(PrerelocationOptimizer):
             )
             for cost, _, b, i in order
         ]
-        first = results[0]
-        return PrerelocationResult(
-            True,
-            first.o_pre,
-            first.departure_face,
-            first.p1,
-            first.p2,
-            first.cost,
-            stats=first.stats,
-            alternatives=tuple(results[1:]),
-        )
+        return PrerelocationResult.ranked(results, stats)
 
     def _fail(self, reason: str, t0: float) -> PrerelocationResult:
         return PrerelocationResult(

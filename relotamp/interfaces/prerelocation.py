@@ -50,6 +50,21 @@ class PrerelocationResult:
     #: next-best prerelocations, tried in order when the robot cannot change faces at this one
     alternatives: tuple[PrerelocationResult, ...] = ()
 
+    @classmethod
+    def ranked(cls, results: list[PrerelocationResult], stats: dict[str, Any]) -> PrerelocationResult:
+        """The first of `results` (best first, all successes), the others as alternatives."""
+        first = results[0]
+        return cls(
+            True,
+            first.o_pre,
+            first.departure_face,
+            first.p1,
+            first.p2,
+            first.cost,
+            stats=stats,
+            alternatives=tuple(results[1:]),
+        )
+
 
 class PrerelocationOptimizer(ABC):
     """Finds o_pre minimising L(P1) + L(P2) (paper eqs. 1-5), or reports why it cannot.
