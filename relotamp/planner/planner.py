@@ -105,6 +105,35 @@ def _context(task, registry=None, method=None, budget=None, seed=None, component
     return ctx, preset, built
 
 
+def assemble_plan(
+    ctx: PlanningContext,
+    actions: list,
+    method: str,
+    wall_time: float,
+    cpu_time: float,
+    components: dict[str, ComponentInfo] | None = None,
+    parameters: dict[str, Any] | None = None,
+) -> Plan:
+    """The plan file of a search's actions: metrics, search statistics and metadata."""
+    actions = list(actions)
+    meta = PlanMeta(
+        task_hash=task_hash(ctx.task),
+        task_name=ctx.task.name,
+        method=method,
+        components=components or {},
+        parameters=parameters or {},
+        seed=ctx.seed,
+        wall_time=wall_time,
+        cpu_time=cpu_time,
+        relotamp_version=__version__,
+        optimizer_records=ctx.optimizer_records,
+    )
+    search = SearchStats(**ctx.stats.model_dump())
+    return Plan(
+        robot_start=pose2(ctx.start_state.robot), actions=actions, metrics=compute_metrics(actions, search), meta=meta
+    )
+
+
 def plan_task(
     task: Task,
     registry: Registry | None = None,
@@ -122,27 +151,10 @@ def plan_task(
     wall, cpu = time.monotonic() - wall0, time.process_time() - cpu0
     if not outcome.success:
         return PlanResult(False, None, outcome, None, preset, ctx)
-    search = SearchStats(**ctx.stats.model_dump())
-    meta = PlanMeta(
-        task_hash=task_hash(task),
-        task_name=task.name,
-        method=preset.id,
-        components={
-            slot: ComponentInfo(name=entry.name, version=entry.version) for slot, (_, entry) in built.items() if entry
-        },
-        parameters={k: v for k, v in preset.options.items()},
-        seed=ctx.seed,
-        wall_time=wall,
-        cpu_time=cpu,
-        relotamp_version=__version__,
-        optimizer_records=ctx.optimizer_records,
-    )
-    plan = Plan(
-        robot_start=pose2(ctx.start_state.robot),
-        actions=outcome.actions,
-        metrics=compute_metrics(outcome.actions, search),
-        meta=meta,
-    )
+    components = {
+        slot: ComponentInfo(name=entry.name, version=entry.version) for slot, (_, entry) in built.items() if entry
+    }
+    plan = assemble_plan(ctx, outcome.actions, preset.id, wall, cpu, components, dict(preset.options))
     report = None
     if verify:
         from relotamp.plan.verifier import verify_plan

@@ -198,24 +198,6 @@ def prerelocation_problems(
 
 def plan_from_outcome(ctx: PlanningContext, outcome: Any, method: str = "conformance-check", wall_time: float = 0.0):
     """The `Plan` of a successful `SearchOutcome`, assembled as `plan_task` does."""
-    from relotamp import __version__
-    from relotamp.plan.model import Plan, PlanMeta, SearchStats, compute_metrics, task_hash
-    from relotamp.planner.actions import pose2
+    from relotamp.planner.planner import assemble_plan
 
-    search = SearchStats(**ctx.stats.model_dump())
-    meta = PlanMeta(
-        task_hash=task_hash(ctx.task),
-        task_name=ctx.task.name,
-        method=method,
-        seed=ctx.seed,
-        wall_time=wall_time,
-        cpu_time=time.process_time(),
-        relotamp_version=__version__,
-        optimizer_records=ctx.optimizer_records,
-    )
-    return Plan(
-        robot_start=pose2(ctx.start_state.robot),
-        actions=list(outcome.actions),
-        metrics=compute_metrics(list(outcome.actions), search),
-        meta=meta,
-    )
+    return assemble_plan(ctx, outcome.actions, method, wall_time, time.process_time())
