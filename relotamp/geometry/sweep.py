@@ -129,10 +129,7 @@ class SweepChecker:
         """
         X, batch = self._flat_poses(X_WR)
         parts = self._parts(X, carried, carried_face)
-        lo, hi = self._limits
-        free = parts[0].inside_rect(lo, hi)
-        for part in parts[1:]:
-            free &= part.inside_rect(lo, hi)
+        free = self._inside(parts)
 
         obstacles = self._batch if ignore is None else self._batch.take(self._active(ignore))
         n_free = int(np.count_nonzero(free))
@@ -143,6 +140,21 @@ class SweepChecker:
                 idx = np.flatnonzero(free)
                 free[idx] = ~overlap_any([p.take(idx) for p in parts], obstacles, self.margin)
         return free.reshape(batch)
+
+    def _inside(self, parts: list[PolygonBatch]) -> np.ndarray:
+        """(P,) bool: every part inside the workspace with clearance `margin`."""
+        lo, hi = self._limits
+        free = parts[0].inside_rect(lo, hi)
+        for part in parts[1:]:
+            free &= part.inside_rect(lo, hi)
+        return free
+
+    def _hits(self, parts: list[PolygonBatch]) -> np.ndarray:
+        """(P, M) bool: which obstacles some part comes within `margin` of."""
+        hit = np.zeros((parts[0].size, self.num_obstacles), dtype=bool)
+        for part in parts:
+            hit |= overlap_pairwise_batches(part, self._batch, self.margin)
+        return hit
 
     @staticmethod
     def _flat_poses(X_WR: ArrayLike) -> tuple[FloatArray, tuple[int, ...]]:
@@ -229,10 +241,19 @@ class SweepChecker:
         """(..., M) bool: which obstacles the robot (or its carried object) comes within
         `margin` of, ignoring walls.  For diagnostics and for finding blocking objects."""
         X, batch = self._flat_poses(X_WR)
-        hit = np.zeros((X.shape[0], self.num_obstacles), dtype=bool)
-        for part in self._parts(X, carried, carried_face):
-            hit |= overlap_pairwise_batches(part, self._batch, self.margin)
-        return hit.reshape(*batch, self.num_obstacles)
+        return self._hits(self._parts(X, carried, carried_face)).reshape(*batch, self.num_obstacles)
+
+    def inside_and_hits(
+        self,
+        X_WR: ArrayLike,
+        carried: ConvexPolygon | None = None,
+        carried_face: int | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """`(inside (...,), hit (..., M))`: `poses_free` without obstacles and `obstacles_hit`
+        from one placement of the polygons (the planner's sweeps need both)."""
+        X, batch = self._flat_poses(X_WR)
+        parts = self._parts(X, carried, carried_face)
+        return self._inside(parts).reshape(batch), self._hits(parts).reshape(*batch, self.num_obstacles)
 
 
 @lru_cache(maxsize=256)

@@ -51,6 +51,8 @@ class PlanningContext:
         t = self.task
         self.names = [o.name for o in t.objects]
         self.polygons: list[ConvexPolygon] = [o.shape.polygon() for o in t.objects]
+        #: first object with the same polygon: pushes of equal shapes share one batched sweep
+        self.shape_of = np.array([self.polygons.index(p) for p in self.polygons], dtype=int)
         self.footprint = RobotFootprint(rear=t.robot.rear, front=t.robot.front, width=t.robot.width)
         self.robot_vertices = self.footprint.polygon.vertices
         self.bounds = t.workspace.bounds
@@ -76,7 +78,6 @@ class PlanningContext:
         self.push_cache = PushCache()
         self._checker_memo: dict[bytes, SweepChecker] = {}
         self._transit_memo: dict[bytes, TransitResult] = {}
-        self._walls = SweepChecker(self.bounds, self.footprint, np.zeros((0, 4, 2)), self.margin)
 
     # --- time -------------------------------------------------------------------------
     def time_left(self) -> float:
@@ -147,11 +148,12 @@ class PlanningContext:
         return cached
 
     def sweep(
-        self, samples: np.ndarray, state: WorldState, carried: int | None, face: int | None
+        self, samples: np.ndarray, state: WorldState, carried: int | np.ndarray | None, face: int | None
     ) -> tuple[np.ndarray, np.ndarray]:
         """`(inside (E,), blocked (E, m))` for sampled robot paths (E, S, 3) in `state`:
         whole footprint (and carried object) in the room at every sample, and which objects
-        the sweep touches.  The carried object's own column is always False."""
+        the sweep touches.  The carried object's own column is always False.  `carried` may
+        be one object or (E,) objects of one shape (`shape_of`), all pushed on `face`."""
         E, S, _ = samples.shape
         m = len(self.names)
         inside = np.zeros(E, dtype=bool)
@@ -163,11 +165,13 @@ class PlanningContext:
         if kept.size == 0:
             return inside, blocked
         flat = samples[kept].reshape(-1, 3)
-        poly = None if carried is None else self.polygons[carried]
-        inside[kept] = self._walls.poses_free(flat, poly, face).reshape(len(kept), S).all(axis=1)
-        blocked[kept] = self.checker(state).obstacles_hit(flat, poly, face).reshape(len(kept), S, m).any(axis=1)
-        if carried is not None:
-            blocked[:, carried] = False
+        own = None if carried is None else np.broadcast_to(np.asarray(carried, dtype=int), (E,))
+        poly = None if own is None else self.polygons[int(own[0])]
+        free, hit = self.checker(state).inside_and_hits(flat, poly, face)
+        inside[kept] = free.reshape(len(kept), S).all(axis=1)
+        blocked[kept] = hit.reshape(len(kept), S, m).any(axis=1)
+        if own is not None:
+            blocked[np.arange(E), own] = False
         return inside, blocked
 
     def pieces_free(

@@ -56,11 +56,12 @@ def _bands(lengths: np.ndarray, rows: np.ndarray):
         yield rows[band == b]
 
 
-def _groups(carried: np.ndarray, faces: np.ndarray, rows: np.ndarray):
-    key = carried[rows] * 1000 + faces[rows]
+def _groups(ctx: PlanningContext, carried: np.ndarray, faces: np.ndarray, rows: np.ndarray):
+    """(objects (n,), face, positions in `rows`) per (shape, face): one sweep per group."""
+    key = ctx.shape_of[carried[rows]] * 1000 + faces[rows]
     for g in np.unique(key):
         sel = np.nonzero(key == g)[0]
-        yield int(g // 1000), int(g % 1000), sel
+        yield carried[rows[sel]], int(g % 1000), sel
 
 
 def evaluate_pushes(
@@ -94,11 +95,11 @@ def evaluate_pushes(
         samples = ctx.primitive.sample_batch(
             X_start[rows], batch.word[rows], batch.segments[rows], ctx.rho_push, ctx.graph_spacing
         )
-        for obj, face, sel in _groups(carried, faces, rows):
-            ins, blk = ctx.sweep(samples[sel], state, obj, face)
+        for objs, face, sel in _groups(ctx, carried, faces, rows):
+            ins, blk = ctx.sweep(samples[sel], state, objs, face)
             inside[rows[sel]] = ins
             blocked[rows[sel]] = blk
-            r = _reach(ctx, obj, face)
+            r = _reach(ctx, int(objs[0]), face)
             xy = samples[sel, :, :2]
             box[rows[sel]] = np.concatenate([xy.min(axis=1) - r, xy.max(axis=1) + r], axis=1)
     return PushBatch(batch.length, batch.word, batch.segments, inside, blocked, box)
@@ -122,11 +123,10 @@ def hits_of_object(
     for rows in _bands(segments.sum(axis=1), np.arange(len(X_start))):
         samples = ctx.primitive.sample_batch(X_start[rows], word[rows], segments[rows], ctx.rho_push, ctx.graph_spacing)
         S = samples.shape[1]
-        for obj, face, sel in _groups(carried, faces, rows):
-            if obj == obstacle:
-                continue
+        for objs, face, sel in _groups(ctx, carried, faces, rows):
             flat = samples[sel].reshape(-1, 3)
-            hit[rows[sel]] = checker.obstacles_hit(flat, ctx.polygons[obj], face).reshape(len(sel), S).any(axis=1)
+            hits = checker.obstacles_hit(flat, ctx.polygons[int(objs[0])], face).reshape(len(sel), S).any(axis=1)
+            hit[rows[sel]] = hits & (objs != obstacle)
     return hit
 
 
