@@ -586,11 +586,13 @@ def figure(
     legend: bool = True,
     title: str | None = None,
     width: float = 5.0,
+    arrows: bool = False,
 ):
     """A matplotlib (Figure, Axes) of the scene, in data coordinates = metres.
 
     The axes keep an equal aspect; `fig.dpi` and `ax.transData` map metres to pixels of a
-    PNG saved at that dpi without a tight bounding box (as `draw` does)."""
+    PNG saved at that dpi without a tight bounding box (as `draw` does).  `arrows` draws
+    each object's start-goal connection as an arrow towards the goal (scenario pictures)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
@@ -659,6 +661,15 @@ def figure(
         ax.plot(*v.pose[:2], marker=(3, 0, np.degrees(v.pose[2]) - 90), ms=3, color=colour, zorder=1.1, lw=0)
 
     for o in scene.objects:  # dotted lines connect start and goal, as in the paper
+        if arrows:
+            ax.annotate(
+                "",
+                xy=tuple(o.goal[:2]),
+                xytext=tuple(o.start[:2]),
+                arrowprops={"arrowstyle": "-|>", "ls": ":", "lw": 0.8, "color": PALETTE["assignment"], "shrinkB": 6},
+                zorder=1.2,
+            )
+            continue
         ax.plot(
             [o.start[0], o.goal[0]], [o.start[1], o.goal[1]], ls=":", lw=0.8, color=PALETTE["assignment"], zorder=1.2
         )
@@ -807,6 +818,7 @@ def draw(
     title: str | None = None,
     width: float = 5.0,
     dpi: int = 150,
+    arrows: bool = False,
 ) -> Path:
     """Write a PNG (or any matplotlib format, by suffix) figure of the scene to `path`.
 
@@ -830,6 +842,7 @@ def draw(
         legend=legend,
         title=title,
         width=width,
+        arrows=arrows,
     )
     path.parent.mkdir(parents=True, exist_ok=True)
     try:

@@ -7,10 +7,15 @@ Environment switches (read at load time):
 * `RELOTAMP_PLUGINS=name1,name2` — load only these entry points (by entry-point name).
 * `RELOTAMP_STRICT_PLUGINS=1` — a plugin that fails to import or register is an error
   instead of a warning.
+* `RELOTAMP_EXTRA_PLUGINS=pkg.module,other.module` — also register these modules as
+  plugins (loaded even with autoload disabled).  Environment variables reach child
+  processes, so this is how a plugin that is not installed (a test's, a notebook's) gets
+  into every `relotamp bench` worker.
 """
 
 from __future__ import annotations
 
+import importlib
 import os
 import warnings
 from collections.abc import Iterable
@@ -29,6 +34,7 @@ ENTRY_POINT_GROUP = "relotamp"
 ENV_DISABLE = "RELOTAMP_DISABLE_PLUGIN_AUTOLOAD"
 ENV_ONLY = "RELOTAMP_PLUGINS"
 ENV_STRICT = "RELOTAMP_STRICT_PLUGINS"
+ENV_EXTRA = "RELOTAMP_EXTRA_PLUGINS"
 
 
 class PluginLoadWarning(UserWarning):
@@ -99,6 +105,11 @@ def load_plugins(
         missing = only - seen
         for name in sorted(missing):
             _fail(f"{ENV_ONLY} names plugin '{name}', which is not installed", strict, result.failures)
+    for name in [s.strip() for s in os.environ.get(ENV_EXTRA, "").split(",") if s.strip()]:
+        try:
+            candidates.append((name, ENV_EXTRA, "-", importlib.import_module(name)))
+        except Exception as exc:  # noqa: BLE001 - as for entry points
+            _fail(f"{ENV_EXTRA} plugin '{name}' failed to load: {type(exc).__name__}: {exc}", strict, result.failures, exc)
     for name, module in extra:
         candidates.append((name, "in-process", "-", module))
 

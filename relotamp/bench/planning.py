@@ -7,17 +7,11 @@ says whether the plan was verified, the times, the lengths and the search counts
 from __future__ import annotations
 
 import json
-import platform
-import time
-import traceback
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from relotamp import __version__
 from relotamp.errors import InputError
 
 
@@ -33,68 +27,32 @@ def parse_range(text: str) -> range:
 
 
 def sources_for(spec: str, instances: range) -> list[str]:
-    """Task sources for one set: a ReloPush-format file (entries), a folder, or a task file."""
-    path = Path(spec)
-    if path.is_dir():
-        files = sorted(p for p in path.iterdir() if p.suffix in (".yaml", ".yml", ".json"))
-        return [str(files[i]) for i in instances if i < len(files)]
-    if path.suffix == ".txt":
-        from relotamp.task.loader import find_task_loader
+    """Task sources for one set: a scenario name, a ReloPush-format file, a folder, or a task file."""
+    from relotamp.bench.scenarios import sources_for as scenario_sources
 
-        count = find_task_loader(path).count(path)
-        return [f"{path}#{i}" for i in instances if i < count]
-    if not path.exists():
-        raise InputError(f"{spec}: no such file or folder")
-    return [str(path)]
+    return scenario_sources(spec, instances)
 
 
 def run_one(source: str, method: str, budget: float, seed: int) -> dict[str, Any]:
-    """Plan one instance with one method; never raises (crashes become records)."""
-    from relotamp.planner.planner import plan_task
-    from relotamp.task.loader import load_task
+    """Plan one instance in this process; never raises (crashes become records).
 
-    record: dict[str, Any] = {"source": source, "method": method, "seed": seed, "budget": budget}
-    t0 = time.monotonic()
-    try:
-        task = load_task(source)
-        result = plan_task(task, method=method, budget=budget, seed=seed)
-    except Exception as exc:  # noqa: BLE001 - one bad run must not stop the benchmark
-        record.update(
-            status="crash",
-            message=f"{type(exc).__name__}: {exc}",
-            traceback=traceback.format_exc(limit=5),
-            wall_time=time.monotonic() - t0,
-        )
-        return record
-    record["wall_time"] = time.monotonic() - t0
-    stats = result.context.stats
-    record["search"] = stats.model_dump()
-    if result.success:
-        m = result.plan.metrics
-        record.update(
-            status="success",
-            pushing_length=m.pushing_length,
-            path_length=m.path_length,
-            n_prerelocations=m.n_prerelocations,
-            n_obstacle_relocations=m.n_obstacle_relocations,
-            planning_time=result.plan.meta.wall_time,
-            cpu_time=result.plan.meta.cpu_time,
-        )
-    elif result.plan is not None:
-        record.update(status="rejected", message=result.message)
-    else:
-        timed_out = result.context.expired()
-        record.update(status="timeout" if timed_out else "no_plan", message=result.message)
-    return record
+    The benchmark worker's `run_spec` (the one copy of a run) on `source` as a scenario:
+    `FILE#i`, `scenario:NAME#i` or one task file.
+    """
+    from relotamp.bench.worker import run_spec
+    from relotamp.interfaces.bench_runner import RunSpec
+    from relotamp.task.loader import split_source
+
+    path, index = split_source(source)
+    spec = RunSpec(str(path), index or 0, method, seed, budget, task_source=source)
+    return run_spec(spec)
 
 
-def machine() -> dict[str, str]:
-    return {
-        "python": platform.python_version(),
-        "machine": platform.machine(),
-        "node": platform.node(),
-        "relotamp": __version__,
-    }
+def machine() -> dict[str, Any]:
+    """The machine fields of a record (`node`, `platform`, `cpu`, `cores`)."""
+    from relotamp.bench.worker import machine as worker_machine
+
+    return worker_machine()
 
 
 @dataclass
@@ -110,25 +68,29 @@ class Summary:
 
 
 def summarise(records: list[dict[str, Any]]) -> list[Summary]:
-    groups: dict[tuple[str, str], list[dict]] = {}
-    for r in records:
-        groups.setdefault((r.get("set", r["source"].split("#")[0]), r["method"]), []).append(r)
+    """The `bench-plan` table rows, computed by `relotamp.bench.summary` like the reports."""
+    from relotamp.bench.summary import summarise as summarise_scenarios
+
+    rows = [
+        dict(r, scenario=r.get("set", r["source"].split("#")[0]), instance=r["source"], seed=r.get("seed", 0))
+        for r in records
+    ]
     out = []
-    for (set_name, method), rs in sorted(groups.items()):
-        ok = [r for r in rs if r["status"] == "success"]
-        times = np.array([r["planning_time"] for r in ok]) if ok else np.array([np.nan])
-        out.append(
-            Summary(
-                method,
-                set_name,
-                len(rs),
-                len(ok),
-                float(np.median(times)),
-                (float(np.percentile(times, 25)), float(np.percentile(times, 75))),
-                float(np.mean([r["pushing_length"] for r in ok])) if ok else float("nan"),
-                float(np.mean([r["path_length"] for r in ok])) if ok else float("nan"),
+    for scenario in summarise_scenarios(rows):
+        for g in scenario.methods:
+            t = g.quality.planning_time
+            out.append(
+                Summary(
+                    g.method,
+                    scenario.name,
+                    g.runs,
+                    g.successes,
+                    t.median,
+                    (t.q1, t.q3),
+                    g.quality.pushing_length.mean,
+                    g.quality.path_length.mean,
+                )
             )
-        )
     return out
 
 
@@ -136,7 +98,6 @@ def _run_job(job: tuple[str, str, str, float, int]) -> dict[str, Any]:
     set_name, source, method, budget, seed = job
     record = run_one(source, method, budget, seed)
     record["set"] = set_name
-    record["machine"] = machine()
     return record
 
 
@@ -151,15 +112,21 @@ def run_benchmark(
         for source in sources_for(spec, instances)
         for method in methods
     ]
+    yield from run_pool(_run_job, work, jobs)
+
+
+def run_pool(fn: Callable[[Any], dict[str, Any]], work: list, jobs: int = 1) -> Iterator[dict[str, Any]]:
+    """`fn(job)` for every job: in this process when `jobs` <= 1, else in `jobs` spawned
+    worker processes (results in completion order; `fn` must be a module-level function)."""
     if jobs <= 1:
         for job in work:
-            yield _run_job(job)
+            yield fn(job)
         return
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
-        futures = [pool.submit(_run_job, job) for job in work]
+        futures = [pool.submit(fn, job) for job in work]
         for future in as_completed(futures):
             yield future.result()
 

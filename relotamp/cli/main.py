@@ -9,9 +9,12 @@ import typer
 from relotamp import __version__
 from relotamp.cli import (
     bench_commands,
+    bench_suite_commands,
     plan_commands,
     plan_file_commands,
     plugin_commands,
+    report_commands,
+    scenario_commands,
     task_commands,
     view_commands,
 )
@@ -58,6 +61,9 @@ app.command("verify")(plan_file_commands.verify)
 app.command("export")(plan_file_commands.export)
 app.command("view")(view_commands.view)
 app.command("draw")(view_commands.draw)
+app.command("bench")(bench_suite_commands.bench)
 app.command("bench-plan")(bench_commands.bench_plan)
 app.command("bench-primitives")(bench_commands.bench_primitives)
 app.command("bench-graph")(bench_commands.bench_graph)
+app.command("report")(report_commands.report)
+app.add_typer(scenario_commands.app, name="scenarios")

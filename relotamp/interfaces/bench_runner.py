@@ -3,31 +3,58 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass
+from collections.abc import Iterable, Iterator
+from dataclasses import asdict, dataclass
 from typing import Any
 
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One benchmark run: picklable, so any worker can rebuild everything from it."""
+    """One benchmark run: plain data (JSON and pickle), so any worker can rebuild everything
+    from it — the task from (scenario, instance), the planner from (method, seed, budget)."""
 
     scenario: str
     instance: int
     method: str
     seed: int
     budget: float
-    task_source: str
+    #: a source `relotamp plan` accepts for the instance (recorded, for reproducing a run)
+    task_source: str = ""
+
+    @property
+    def key(self) -> str:
+        """The ledger key: unique per run, what resume skips."""
+        return f"{self.scenario}|{self.instance}|{self.method}|{self.seed}"
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> RunSpec:
+        return cls(
+            scenario=str(data["scenario"]),
+            instance=int(data["instance"]),
+            method=str(data["method"]),
+            seed=int(data["seed"]),
+            budget=float(data["budget"]),
+            task_source=str(data.get("task_source", "")),
+        )
 
 
 class BenchRunner(ABC):
     """Executes run specs in isolation and yields one record (dict) per spec.
 
-    Contract: each run is killed hard at its budget (plus a grace period), a crash in one
-    run becomes a record with status 'crash' and its message, never stops the others;
-    records may arrive in any order.
+    Contract: every run goes through the one worker entry point (`relotamp.bench.worker`,
+    in a fresh process); each run is killed hard at its budget plus the runner's grace
+    period (status 'timeout'); a crash in one run becomes a record with status 'crash' and
+    its message and never stops the others; records may arrive in any order.  Closing the
+    iterator early (Ctrl-C, `close()`) kills every run still going and yields nothing
+    partial.
     """
 
+    #: the `runner` field of the records
+    name: str = "?"
+
     @abstractmethod
-    def run(self, specs: Iterable[RunSpec], work: Callable[[RunSpec], dict[str, Any]]) -> Iterator[dict[str, Any]]:
+    def run(self, specs: Iterable[RunSpec]) -> Iterator[dict[str, Any]]:
         """Run every spec; yield records as they finish."""

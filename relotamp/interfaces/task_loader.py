@@ -19,6 +19,9 @@ class TaskLoader(ABC):
 
     #: lower-case file suffixes this loader claims, e.g. (".txt",)
     suffixes: tuple[str, ...] = ()
+    #: source prefixes this loader claims, e.g. ("scenario",) for `scenario:NAME#N`; such a
+    #: loader gets `Path(NAME)` (the text between the prefix and '#') instead of a file path
+    schemes: tuple[str, ...] = ()
 
     @abstractmethod
     def count(self, path: Path) -> int:

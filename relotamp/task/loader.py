@@ -7,6 +7,7 @@ documentation links.  `FILE.txt#N` selects entry N (0-based) of a multi-task fil
 from __future__ import annotations
 
 import io
+import re
 from pathlib import Path
 from typing import Any
 
@@ -119,6 +120,9 @@ def split_source(source: str) -> tuple[Path, int | None]:
 def load_task(source: str | Path, registry=None) -> Task:
     """Load and check one task from a path or `path#index`."""
     path, index = split_source(str(source))
+    scheme = source_scheme(str(path))
+    if scheme is not None and not path.exists():
+        return _load_from_scheme(scheme, str(path)[len(scheme) + 1 :], index, registry)
     if not path.exists():
         raise InputError(f"{path}: no such file")
     if path.is_dir():
@@ -129,16 +133,50 @@ def load_task(source: str | Path, registry=None) -> Task:
         text = path.read_text(encoding="utf-8")
         doc = parse_document(text, str(path))
         return task_from_document(doc, str(path), doc)
-    loader = find_task_loader(path, registry)
-    count = loader.count(path)
+    return _load_entry(find_task_loader(path, registry), path, str(path), index)
+
+
+def _load_entry(loader, where: Path, label: str, index: int | None) -> Task:
+    """Entry `index` of a multi-task source (the only one when `index` is None)."""
+    count = loader.count(where)
     if index is None:
         if count != 1:
-            raise InputError(f"{path}: holds {count} tasks; select one with {path}#N (N from 0 to {count - 1})")
+            raise InputError(f"{label}: holds {count} tasks; select one with {label}#N (N from 0 to {count - 1})")
         index = 0
     if not 0 <= index < count:
-        raise InputError(f"{source}: entry {index} does not exist; {path} holds {count} tasks (0 to {count - 1})")
-    data, line = loader.load(path, index)
-    return task_from_document(data, f"{path}#{index}", None, base_line=line)
+        raise InputError(
+            f"{label}#{index}: entry {index} does not exist; {label} holds {count} tasks (0 to {count - 1})"
+        )
+    data, line = loader.load(where, index)
+    return task_from_document(data, f"{label}#{index}", None, base_line=line)
+
+
+_SCHEME_RE = re.compile(r"^([a-z][a-z0-9_-]+):(?!//)")
+
+
+def source_scheme(text: str) -> str | None:
+    """'scenario:boss-m10-v1' -> 'scenario'; None for a plain path (one-letter drives excluded)."""
+    match = _SCHEME_RE.match(text)
+    return match.group(1) if match else None
+
+
+def _load_from_scheme(scheme: str, name: str, index: int | None, registry) -> Task:
+    """A task from a loader that claims `scheme:` sources (e.g. `scenario:NAME#N`)."""
+    if registry is None:
+        from relotamp.plugin_manager import default_registry
+
+        registry = default_registry()
+    loaders = [registry.create("task_loader", n) for n in registry.names("task_loader")]
+    claimants = [ld for ld in loaders if scheme in getattr(ld, "schemes", ())]
+    if not claimants:
+        known = sorted({s for ld in loaders for s in getattr(ld, "schemes", ())})
+        raise InputError(
+            f"{scheme}:{name}: no such file, and no task loader claims the prefix '{scheme}:'"
+            f" (known prefixes: {', '.join(known) or 'none'})"
+        )
+    if len(claimants) > 1:
+        raise InputError(f"{scheme}:{name}: several task loaders claim the prefix '{scheme}:'; disable one")
+    return _load_entry(claimants[0], Path(name), f"{scheme}:{name}", index)
 
 
 def find_task_loader(path: Path, registry=None):

@@ -1,0 +1,1 @@
+"""Built-in task loader for benchmark scenario instances: `scenario:NAME#N`."""
