@@ -2,5 +2,5 @@
 # Create (or reuse) .venv with the test extras and run the whole test suite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-source scripts/venv.sh "dev,ompl"
+source scripts/venv.sh "dev,ompl,ray"
 exec .venv/bin/python -m pytest -q "$@"

@@ -114,24 +114,22 @@ def _on_sigterm(signum: int, frame: Any) -> None:
 
 
 def _summary_table(records: list[dict[str, Any]], budget: float) -> Table:
-    import statistics
+    """Success and median time per scenario x method, from the shared `bench.summary`."""
+    from relotamp.bench.summary import summarise
 
-    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
-    for r in records:
-        groups.setdefault((r["scenario"], r["method"]), []).append(r)
     table = Table(title=f"relotamp bench · budget {budget:g} s")
     for col in ("scenario", "method", "success", "median time (s)", "no plan", "timeout", "crash", "rejected"):
         table.add_column(col, justify="left" if col in ("scenario", "method") else "right")
-    for (scenario, method), rs in groups.items():
-        times = [r["planning_time"] for r in rs if r["status"] == "success" and r.get("planning_time") is not None]
-        count = {s: sum(r["status"] == s for r in rs) for s in ("success", "no_plan", "timeout", "crash", "rejected")}
-        table.add_row(
-            escape(scenario),
-            method,
-            f"{count['success']}/{len(rs)}",
-            f"{statistics.median(times):.2f}" if times else "–",
-            *(str(count[s]) for s in ("no_plan", "timeout", "crash", "rejected")),
-        )
+    for scenario in summarise(records):
+        for ms in scenario.methods:
+            median = ms.quality.planning_time.median
+            table.add_row(
+                escape(scenario.name),
+                ms.method,
+                f"{ms.successes}/{ms.runs}",
+                f"{median:.2f}" if ms.quality.n else "–",
+                *(str(ms.statuses[s]) for s in ("no_plan", "timeout", "crash", "rejected")),
+            )
     return table
 
 
