@@ -86,15 +86,19 @@ def required_turn(p_s: np.ndarray, p_g: np.ndarray, X_OR_k: np.ndarray, X_OR_b: 
     return arc_displacement(p_s[2], p_g[2] - delta, 1.0, turn)[1]
 
 
+#: straights this much below zero (m) are rounding, not a missing construction
+STRAIGHT_TOL = 1e-9
+
+
 def _solve_straights(p_s, p_g, rhs) -> tuple[float, float] | None:
     us, ug = _u(p_s[2]), _u(p_g[2])
     det = us[0] * ug[1] - us[1] * ug[0]
     if abs(det) < PARALLEL_TOL:
         # parallel push directions: a seed exists only if rhs lies on the line; take it in S1
         along = float(rhs @ us)
-        if abs(rhs[0] * us[1] - rhs[1] * us[0]) > 1e-9 or along < 0.0:
+        if abs(rhs[0] * us[1] - rhs[1] * us[0]) > 1e-9 or along < -STRAIGHT_TOL:
             return None
-        return along, 0.0
+        return max(along, 0.0), 0.0
     s1 = (rhs[0] * ug[1] - rhs[1] * ug[0]) / det
     s2 = (us[0] * rhs[1] - us[1] * rhs[0]) / det
     return float(s1), float(s2)
@@ -116,9 +120,10 @@ def boss_seed(
         raise ValueError(f"unknown BOSS seed kind {kind!r}")
     faces = _rot(theta, X_OR_b[:2] - X_OR_k[:2])
     straights = _solve_straights(p_s, p_g, p_g[:2] - p_s[:2] - D - faces)
-    if straights is None or min(straights) < 0.0:
+    # a straight of exactly zero (a single-arc push) comes out as +-1e-16: keep it, as zero
+    if straights is None or min(straights) < -STRAIGHT_TOL:
         return None
-    s1, s2 = straights
+    s1, s2 = (max(s, 0.0) for s in straights)
     arrive = p_s[:2] + s1 * _u(p_s[2]) + (D if kind == "sc-s" else 0.0)
     centre = arrive - _rot(theta, X_OR_k[:2])
     z = np.array([centre[0], centre[1], float(np.pi - np.mod(np.pi - theta, TWO_PI))])
