@@ -21,6 +21,7 @@ from relotamp.errors import InputError
 from relotamp.interfaces import PrerelocationProblem, integrate_pieces
 from relotamp.plan.verifier import verify_plan
 from relotamp.planner.planner import build_context, plan_task
+from relotamp.planner.search import Candidate
 from relotamp.task.loader import load_task, task_from_document
 from relotamp.task.model import PlannerSettings
 
@@ -330,3 +331,147 @@ def test_hooks_do_not_import_pydrake():
     code = "import sys, relotamp_drake_prerelocation.hooks; print('pydrake' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+# --- lazy prerelocation candidates (relotamp.planner.search) ----------------------------------
+
+
+def _room_of_four():
+    return _task(
+        [("A", (0.6, 0.8, 0.0)), ("B", (1.9, 1.0, 0.6)), ("C", (1.2, 2.3, 1.2)), ("D", (2.4, 2.6, 0.0))],
+        [("A", (2.3, 1.8, 1.5708)), ("B", (0.6, 2.6, 0.0)), ("C", (1.4, 0.5, 3.1416)), ("D", (0.5, 1.6, 0.3))],
+        width=3.0,
+        height=3.2,
+    )
+
+
+def _eager(ctx, state, graph):
+    """The candidates as the search built them before it was lazy: every prerelocation solved,
+    then everything sorted."""
+    from relotamp.planner.search import prerelocation_candidates
+
+    out = []
+    for j in state.unarranged:
+        starts = ctx.pushing_poses(j, state.poses[j])
+        reachable = ctx.approachable(starts, state) | (np.abs(starts - state.robot).max(axis=1) < 1e-9)
+        pairs = [(k, g) for k, g in ctx.goal_face_pairs(j) if reachable[k]]
+        routed = []
+        for k, g in pairs:
+            route = graph.routes_from(j, k).get(g)
+            if route is not None:
+                out.append(Candidate(j, k, g, route.cost, route=route))
+                routed.append((k, g))
+        out += prerelocation_candidates(ctx, state, j, [p for p in pairs if p not in routed])
+    return sorted(out, key=Candidate.sort_key)
+
+
+def test_lazy_candidates_are_the_eager_order_with_fewer_optimisations():
+    from relotamp.planner.ptgraph import PTGraph
+    from relotamp.planner.search import candidates
+
+    ctx = build_context(_room_of_four(), method="relopush-b")
+    state = ctx.start_state
+    graph = PTGraph(ctx, state)
+    eager = _eager(ctx, state, graph)
+    solved = ctx.stats.optimizer_calls
+    assert any(c.prerelocation for c in eager) and any(c.route for c in eager)
+    queue = candidates(ctx, state, graph)
+    first = queue[0]
+    assert ctx.stats.optimizer_calls - solved < solved  # the first candidate needs fewer solves
+    lazy = list(queue)
+    assert [c.sort_key() for c in lazy] == [c.sort_key() for c in eager]
+    assert first is lazy[0] and len(queue) == len(eager) and bool(queue)
+    assert [c.sort_key() for c in queue[:2]] == [c.sort_key() for c in eager[:2]]
+
+
+def test_prerelocation_lower_bound_is_below_every_result(room):
+    from relotamp.planner.search import prerelocation_lower_bound
+
+    _, ctx = room
+    checked = 0
+    for optimizer in (DrakePrerelocation(), AxisSampledPrerelocation(rule="best")):
+        for k, l_face in ctx.goal_face_pairs(0):
+            p = problem(ctx, k, l_face)
+            bound = prerelocation_lower_bound(ctx, p)
+            result = optimizer.solve(ctx, ctx.start_state, p, time.monotonic() + 30)
+            for r in (result, *result.alternatives) if result.success else ():
+                assert bound <= r.cost
+                checked += 1
+    assert checked > 4
+
+
+class _FixedCosts:
+    """An optimiser with a known cost per (start face, goal face), None = no prerelocation."""
+
+    def __init__(self, costs):
+        self.costs = costs
+        self.asked = []
+
+    def solve(self, ctx, state, problem, deadline):
+        from relotamp.interfaces import PrerelocationResult
+
+        self.asked.append((problem.start_face, problem.goal_face))
+        cost = self.costs[(problem.start_face, problem.goal_face)]
+        if cost is None:
+            return PrerelocationResult(False, reason="none")
+        return PrerelocationResult(True, np.zeros(3), 1, (0, np.zeros(3)), (0, np.zeros(3)), cost)
+
+
+def test_candidate_queue_never_drops_or_misorders_the_best_prerelocation(room):
+    from relotamp.planner.search import CandidateQueue
+
+    _, ctx = room
+    ctx.stats.optimizer_calls = 0
+    fake = _FixedCosts({(0, 0): 3.0, (0, 1): 1.8, (0, 2): 2.6, (0, 3): 2.0, (1, 0): None, (1, 1): 5.0})
+    ctx.prerelocation, saved = fake, ctx.prerelocation
+    try:
+        routed = Candidate(0, 2, 2, 2.0)
+        pending = [
+            (1.0, problem(ctx, 0, 0)),  # a weak bound: solved early, but sorted by its cost 3.0
+            (1.5, problem(ctx, 0, 1)),  # cheaper than the routed candidate: must come first
+            (2.5, problem(ctx, 0, 2)),  # bound above the first two: not solved for them
+            (2.0, problem(ctx, 0, 3)),  # bound equal to the routed cost and a tie: index order
+            (0.5, problem(ctx, 1, 0)),  # fails: dropped
+            (4.0, problem(ctx, 1, 1)),
+        ]
+        queue = CandidateQueue(ctx, ctx.start_state, [routed], pending)
+        assert queue[0].cost == 1.8 and queue[0].prerelocation is not None
+        assert (0, 2) not in fake.asked and (1, 1) not in fake.asked
+        assert [(c.cost, c.start_face, c.goal_face) for c in queue[:3]] == [(1.8, 0, 1), (2.0, 0, 3), (2.0, 2, 2)]
+        assert (0, 2) not in fake.asked
+        assert [c.cost for c in queue] == [1.8, 2.0, 2.0, 2.6, 3.0, 5.0]
+        assert sorted(fake.asked) == sorted(k for k in fake.costs)
+        assert ctx.stats.optimizer_calls == len(fake.costs)
+    finally:
+        ctx.prerelocation = saved
+
+
+def test_prerelocation_lower_bound_holds_for_any_intermediate_pose():
+    # brute force: no o_pre and departure face gives two shortest pushes below the bound;
+    # and coupling each push's heading and distance bounds beats the two bounds on their own
+    # (the triangle inequality, the paper's rotation bound) somewhere
+    from relotamp.planner.search import prerelocation_lower_bound
+
+    ctx = build_context(_room_of_four(), method="relopush-b")
+    rng = np.random.default_rng(11)
+    Z = rng.uniform([-1.0, -1.0, -np.pi], [4.0, 4.2, np.pi], (4000, 3))
+    gaps = []
+    for j in range(2):
+        starts, goals = ctx.pushing_poses(j, ctx.start_state.poses[j]), ctx.pushing_poses(j, ctx.goal_poses[j])
+        pairs = ctx.goal_face_pairs(j)
+        for k, l_face in pairs:
+            bound = prerelocation_lower_bound(ctx, PrerelocationProblem(j, k, l_face, starts[k], goals[l_face]))
+            at = np.stack([ctx.pushing_poses(j, z) for z in Z])  # (N, K, 3)
+            best = np.inf
+            for b in {b for b, g in pairs if g == l_face}:
+                p1 = ctx.primitive.shortest(np.broadcast_to(starts[k], (len(Z), 3)), at[:, k], ctx.rho_push)
+                p2 = ctx.primitive.shortest(at[:, b], np.broadcast_to(goals[l_face], (len(Z), 3)), ctx.rho_push)
+                best = min(best, float((p1.length + p2.length).min()))
+            assert bound <= best
+            X = ctx.pushing_poses(j, np.zeros(3))
+            faces = [b for b, g in pairs if g == l_face]
+            turn = np.mod(goals[l_face][2] - starts[k][2] - (X[faces, 2] - X[k, 2]), 2 * np.pi)
+            rotation = ctx.rho_push * np.minimum(turn, 2 * np.pi - turn)
+            straight = np.hypot(*(goals[l_face][:2] - starts[k][:2])) - np.hypot(*(X[faces, :2] - X[k, :2]).T)
+            gaps.append(bound - np.maximum(rotation, straight).min())
+    assert min(gaps) > -1e-6 and max(gaps) > 0.05

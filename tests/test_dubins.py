@@ -436,8 +436,9 @@ def test_property_bounds(a, b, r):
     assert length - r * abs(float(wrap(B[2] - A[2]))) >= -1e-9
     for w in range(6):
         assert DUB.word_length(A, B, w, r)[0][0] - length >= -1e-9
-    # a CSC path always exists, so the shortest is at most LSL (and at most RSR)
-    assert length - 1e-12 <= min(DUB.word_length(A, B, w, r)[0][0] for w in (LSL, RSR))
+    # a CSC path always exists, so the shortest is at most LSL (and at most RSR); 1e-9 as
+    # above: for a heading change of -1e-12 rad LSL rounds to no turn, RSR turns by 1e-12
+    assert length - 1e-9 <= min(DUB.word_length(A, B, w, r)[0][0] for w in (LSL, RSR))
 
 
 @settings(max_examples=200, deadline=None)

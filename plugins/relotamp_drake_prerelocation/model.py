@@ -61,33 +61,31 @@ EXIST_MARGIN = 1e-4
 
 def offset_pose(z: np.ndarray, X_OR: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """compose(z, X_OR) (3,) without angle wrapping, and its Jacobian (3, 3) w.r.t. z."""
-    c, s = np.cos(z[2]), np.sin(z[2])
+    c, s = math.cos(z[2]), math.sin(z[2])
     qx, qy = X_OR[0], X_OR[1]
-    J = np.eye(3)
-    J[0, 2] = -s * qx - c * qy
-    J[1, 2] = c * qx - s * qy
+    J = np.array([[1.0, 0.0, -s * qx - c * qy], [0.0, 1.0, c * qx - s * qy], [0.0, 0.0, 1.0]])
     return np.array([z[0] + c * qx - s * qy, z[1] + s * qx + c * qy, z[2] + X_OR[2]]), J
 
 
-def _advance(X: np.ndarray, dX: np.ndarray, lengths: np.ndarray, dlengths: np.ndarray, kappa: np.ndarray):
+def _advance(X: np.ndarray, dX: np.ndarray, lengths: np.ndarray, dlengths: np.ndarray, kappa: np.ndarray, turning, inv):
     """Poses (n, 3) after driving lengths[i] at curvature kappa[i] from X[i] (n, 3), and
-    their Jacobians (n, 3, 3) w.r.t. z given dX/dz (n, 3, 3) and dlengths/dz (n, 3)."""
+    their Jacobians (n, 3, 3) w.r.t. z given dX/dz (n, 3, 3) and dlengths/dz (n, 3);
+    `turning` (kappa != 0) and `inv` (1 / kappa, 0 on straights) are the layout's."""
     th = X[:, 2]
     th1 = th + kappa * lengths
     c0, s0 = np.cos(th), np.sin(th)
     c1, s1 = np.cos(th1), np.sin(th1)
-    turning = kappa != 0.0
-    inv = np.where(turning, 1.0 / np.where(turning, kappa, 1.0), 0.0)
     dx = np.where(turning, (s1 - s0) * inv, lengths * c0)
     dy = np.where(turning, -(c1 - c0) * inv, lengths * s0)
-    dxdth = -dy  # d/dθ of the displacement: rotate it by +90 degrees
-    dydth = dx
-    P = np.stack([X[:, 0] + dx, X[:, 1] + dy, th1], axis=1)
+    P = np.empty(X.shape)  # filled column by column: cheaper than np.stack at this size
+    P[:, 0] = X[:, 0] + dx
+    P[:, 1] = X[:, 1] + dy
+    P[:, 2] = th1
+    # d/dθ of the displacement is the displacement rotated by +90 degrees
+    dth = dX[:, 2, :]
     J = dX.copy()
-    J[:, 0, :] += dxdth[:, None] * dX[:, 2, :]
-    J[:, 1, :] += dydth[:, None] * dX[:, 2, :]
-    J[:, 0, :] += c1[:, None] * dlengths
-    J[:, 1, :] += s1[:, None] * dlengths
+    J[:, 0, :] += -dy[:, None] * dth + c1[:, None] * dlengths
+    J[:, 1, :] += dx[:, None] * dth + s1[:, None] * dlengths
     J[:, 2, :] += kappa[:, None] * dlengths
     return P, J
 
@@ -95,18 +93,18 @@ def _advance(X: np.ndarray, dX: np.ndarray, lengths: np.ndarray, dlengths: np.nd
 def _segment_starts(p_s, B, JB, seg6, dseg6, kappa6):
     """Start poses (6, 3) and their Jacobians (6, 3, 3) of the six segments of P1 (from
     the fixed p_s) and P2 (from B(z)), in plain Python floats (two steps each)."""
-    starts = np.empty((6, 3))
-    jacs = np.empty((6, 3, 3))
-    for push, (X0, dX0) in enumerate(((p_s, np.zeros((3, 3))), (B, JB))):
+    seg, dseg, kappa = seg6.tolist(), dseg6.tolist(), kappa6.tolist()
+    starts, jacs = [], []
+    for push, (X0, dX0) in enumerate(((p_s, None), (B, JB))):
         x, y, th = float(X0[0]), float(X0[1]), float(X0[2])
-        dX = [list(map(float, row)) for row in dX0]
+        dX = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]] if dX0 is None else dX0.tolist()
         for k in range(3):
             i = 3 * push + k
-            starts[i] = (x, y, th)
-            jacs[i] = dX
+            starts.append((x, y, th))
+            jacs.append(dX)
             if k == 2:
                 break
-            L, dL, kap = float(seg6[i]), dseg6[i], float(kappa6[i])
+            L, (l0, l1, l2), kap = seg[i], dseg[i], kappa[i]
             c0, s0 = math.cos(th), math.sin(th)
             th1 = th + kap * L
             c1, s1 = math.cos(th1), math.sin(th1)
@@ -114,12 +112,14 @@ def _segment_starts(p_s, B, JB, seg6, dseg6, kappa6):
                 dx, dy = (s1 - s0) / kap, -(c1 - c0) / kap
             else:
                 dx, dy = L * c0, L * s0
-            rx = [dX[0][j] - dy * dX[2][j] + c1 * dL[j] for j in range(3)]
-            ry = [dX[1][j] + dx * dX[2][j] + s1 * dL[j] for j in range(3)]
-            rt = [dX[2][j] + kap * dL[j] for j in range(3)]
+            (a0, a1, a2), (b0, b1, b2), (t0, t1, t2) = dX
+            dX = [
+                [a0 - dy * t0 + c1 * l0, a1 - dy * t1 + c1 * l1, a2 - dy * t2 + c1 * l2],
+                [b0 + dx * t0 + s1 * l0, b1 + dx * t1 + s1 * l1, b2 + dx * t2 + s1 * l2],
+                [t0 + kap * l0, t1 + kap * l1, t2 + kap * l2],
+            ]
             x, y, th = x + dx, y + dy, th1
-            dX = [rx, ry, rt]
-    return starts, jacs
+    return np.array(starts), np.array(jacs)
 
 
 def sample_counts(seg: np.ndarray) -> tuple[int, int, int]:
@@ -140,6 +140,21 @@ class Body:
     points: np.ndarray  # (n, 2)
     discs: np.ndarray  # (d, 2)
     radii: np.ndarray  # (d,)
+
+
+@dataclass(frozen=True)
+class _Index:
+    """Per word pair and layout: how the samples of both pushes are batched (`_index`)."""
+
+    kappa6: np.ndarray
+    seg_of: np.ndarray
+    frac: np.ndarray
+    kappa: np.ndarray
+    turning: np.ndarray
+    inv: np.ndarray
+    S1: int
+    Q: np.ndarray
+    radii: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -187,16 +202,17 @@ class PrerelocationProgram:
     min_push: float = 0.0
     #: False: the word rows only (the cost's own program, paper eq. 1-3)
     constrained: bool = True
+    #: memos of what depends only on the words, layout and z (not on the obstacles or
+    #: `constrained`), shared by the programs made with `unconstrained` / `with_obstacles`
     _indices: dict = field(default_factory=dict, repr=False)
+    _words: dict = field(default_factory=dict, repr=False)
 
     def unconstrained(self) -> PrerelocationProgram:
         """The same cost with the word rows only (no room, no clearance)."""
-        return replace(self, constrained=False, _indices={})
+        return replace(self, constrained=False)
 
     def with_obstacles(self, centres: np.ndarray, radii: np.ndarray) -> PrerelocationProgram:
-        return replace(
-            self, obstacles=np.asarray(centres, float).reshape(-1, 2), obstacle_radii=np.asarray(radii), _indices={}
-        )
+        return replace(self, obstacles=np.asarray(centres, float).reshape(-1, 2), obstacle_radii=np.asarray(radii))
 
     # --- words ------------------------------------------------------------------------
     def end_poses(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -206,8 +222,16 @@ class PrerelocationProgram:
 
     def best_words(self, z: np.ndarray) -> tuple[int, int]:
         """The shortest CSC word of each push at z."""
-        A, _, B, _ = self.end_poses(np.asarray(z, dtype=float))
-        return best_csc(self.p_s, A, self.radius)[0], best_csc(B, self.p_g, self.radius)[0]
+        z = np.asarray(z, dtype=float)
+        key = z.tobytes()
+        words = self._words.get(key)
+        if words is None:
+            A, _, B, _ = self.end_poses(z)
+            words = best_csc(self.p_s, A, self.radius)[0], best_csc(B, self.p_g, self.radius)[0]
+            if len(self._words) > 4096:
+                self._words.clear()
+            self._words[key] = words
+        return words
 
     def segments(self, z: np.ndarray, words: tuple[int, int], branch=None):
         A, JA, B, JB = self.end_poses(np.asarray(z, dtype=float))
@@ -231,24 +255,32 @@ class PrerelocationProgram:
         return lo, hi
 
     def _index(self, words: tuple[int, int], layout: Layout):
-        """Arrays batching every sample of both pushes (memoised per words and layout):
-        curvature of the six segments, segment and fraction of each sample, the number of
-        P1 samples, and the body points and discs of each sample (S, n + d, 2)."""
+        """Arrays batching every sample of both pushes (memoised per words and layout): the
+        curvature of the six segments; per sample its segment, fraction of it, curvature
+        (with `kappa != 0` and 1 / kappa); the number of P1 samples S1 (sample S1 is the
+        departure pose: segment 3 at fraction 0); the body points and discs of each sample
+        (S, n + d, 2) and the discs' radii; the split of the flattened room and clearance
+        values between the two pushes."""
         key = (words, layout)
         cached = self._indices.get(key)
         if cached is None:
             turns = [CSC_TURNS[w] for w in words]
             kappa6 = np.array([turns[0][0], 0.0, turns[0][1], turns[1][0], 0.0, turns[1][1]]) / self.radius
             counts = layout.counts1 + layout.counts2
-            seg_of = np.repeat(np.arange(6), counts)
-            frac = np.concatenate([np.arange(1, n + 1) / n for n in counts])
             S1 = sum(layout.counts1)
             S2 = 1 + sum(layout.counts2)  # with the departure pose
+            seg_of = np.repeat(np.arange(6), counts)
+            frac = np.concatenate([np.arange(1, n + 1) / n for n in counts])
+            seg_of = np.insert(seg_of, S1, 3)
+            frac = np.insert(frac, S1, 0.0)
+            kappa = kappa6[seg_of]
+            turning = kappa != 0.0
+            inv = np.where(turning, 1.0 / np.where(turning, kappa, 1.0), 0.0)
             q1 = np.concatenate([self.body1.points, self.body1.discs])
             q2 = np.concatenate([self.body2.points, self.body2.discs])
             Q = np.concatenate([np.repeat(q1[None], S1, 0), np.repeat(q2[None], S2, 0)])
             radii = np.concatenate([np.repeat(self.body1.radii[None], S1, 0), np.repeat(self.body2.radii[None], S2, 0)])
-            cached = (kappa6, seg_of, frac, S1, Q, radii)
+            cached = _Index(kappa6, seg_of, frac, kappa, turning, inv, S1, Q, radii)
             if len(self._indices) > 64:
                 self._indices.clear()
             self._indices[key] = cached
@@ -269,29 +301,26 @@ class PrerelocationProgram:
         Jy = JP[:, None, 1, :] + rx[..., None] * JP[:, None, 2, :]
         xmin, ymin, xmax, ymax = self.room
         px, py, pJx, pJy = wx[:, :n], wy[:, :n], Jx[:, :n], Jy[:, :n]
-        walls = np.stack([xmin - px, ymin - py, px - xmax, py - ymax])  # (4, S, n)
-        walls_J = np.stack([-pJx, -pJy, pJx, pJy])
-        g, J, worst = [], [], []
-        for part in (slice(0, S1), slice(S1, None)):
-            v = walls[:, part].reshape(4, -1)
-            a, b, t = smooth_max_rows(v, walls_J[:, part].reshape(4, v.shape[1], 3))
-            g.append(a)
-            J.append(b)
-            worst.append(t)
-        if len(self.obstacles):
+        walls = np.empty((4, *px.shape))  # (4, S, n)
+        walls[0], walls[1], walls[2], walls[3] = xmin - px, ymin - py, px - xmax, py - ymax
+        walls_J = np.empty((4, *pJx.shape))
+        walls_J[0], walls_J[1], walls_J[2], walls_J[3] = -pJx, -pJy, pJx, pJy
+        walls, walls_J = walls.reshape(4, -1), walls_J.reshape(4, -1, 3)
+        g, J, worst = smooth_max_split(walls, walls_J, S1 * n)
+        g, J, worst = [g], [J], [worst]
+        o = len(self.obstacles)
+        if o:
             cx, cy, cJx, cJy = wx[:, n:], wy[:, n:], Jx[:, n:], Jy[:, n:]  # (S, d)
+            d = cx.shape[1]
             dx = cx[None] - self.obstacles[:, 0, None, None]  # (o, S, d)
             dy = cy[None] - self.obstacles[:, 1, None, None]
             dist = np.sqrt(dx * dx + dy * dy + 1e-12)
-            v = radii[None] + self.obstacle_radii[:, None, None] - dist
-            vJ = -(dx[..., None] * cJx[None] + dy[..., None] * cJy[None]) / dist[..., None]
-            o = len(self.obstacles)
-            for part in (slice(0, S1), slice(S1, None)):
-                vv = v[:, part].reshape(o, -1)
-                a, b, t = smooth_max_rows(vv, vJ[:, part].reshape(o, vv.shape[1], 3))
-                g.append(a)
-                J.append(b)
-                worst.append(t)
+            v = (radii[None] + self.obstacle_radii[:, None, None] - dist).reshape(o, -1)
+            vJ = (-(dx[..., None] * cJx[None] + dy[..., None] * cJy[None]) / dist[..., None]).reshape(o, -1, 3)
+            a, b, t = smooth_max_split(v, vJ, S1 * d)
+            g.append(a)
+            J.append(b)
+            worst.append(t)
         return g, J, worst
 
     def evaluate(self, z: np.ndarray, words: tuple[int, int], branch, layout: Layout) -> Evaluation:
@@ -305,9 +334,9 @@ class PrerelocationProgram:
         sg1 = np.array([np.sign(seg1[0]) or 1.0, 1.0, np.sign(seg1[2]) or 1.0])
         sg2 = np.array([np.sign(seg2[0]) or 1.0, 1.0, np.sign(seg2[2]) or 1.0])
         arcs = np.array([seg1[0], seg1[2], seg2[0], seg2[2]])
-        arcs_jac = np.stack([J1[0], J1[2], J2[0], J2[2]])
+        arcs_jac = np.array([J1[0], J1[2], J2[0], J2[2]])
         exist = np.array([ex1, ex2])
-        exist_jac = np.stack([dex1, dex2])
+        exist_jac = np.array([dex1, dex2])
         push1 = float(sg1 @ seg1)
         g = [arcs, [push1]]
         J = [arcs_jac, (sg1 @ J1)[None]]
@@ -339,21 +368,26 @@ class PrerelocationProgram:
     def _sampled(self, B, JB, seg1, J1, seg2, J2, words, layout):
         """The room and clearance rows from poses sampled along both pushes."""
         P, JP, S1 = self._samples(B, JB, seg1, J1, seg2, J2, words, layout)
-        _, _, _, _, Q, radii = self._index(words, layout)
-        return self._sampled_rows(P, JP, S1, Q, radii)
+        ix = self._index(words, layout)
+        return self._sampled_rows(P, JP, S1, ix.Q, ix.radii)
 
     def _samples(self, B, JB, seg1, J1, seg2, J2, words, layout):
         # every sample of both pushes in one batch, from the six segment starts
-        kappa6, seg_of, frac, S1, Q, radii = self._index(words, layout)
+        ix = self._index(words, layout)
         seg6 = np.concatenate([seg1, seg2])
         dseg6 = np.concatenate([J1, J2])
-        start6, dstart6 = _segment_starts(self.p_s, B, JB, seg6, dseg6, kappa6)
+        start6, dstart6 = _segment_starts(self.p_s, B, JB, seg6, dseg6, ix.kappa6)
+        frac = ix.frac
         P, JP = _advance(
-            start6[seg_of], dstart6[seg_of], frac * seg6[seg_of], frac[:, None] * dseg6[seg_of], kappa6[seg_of]
+            start6[ix.seg_of],
+            dstart6[ix.seg_of],
+            frac * seg6[ix.seg_of],
+            frac[:, None] * dseg6[ix.seg_of],
+            ix.kappa,
+            ix.turning,
+            ix.inv,
         )
-        P = np.concatenate([P[:S1], B[None], P[S1:]])
-        JP = np.concatenate([JP[:S1], JB[None], JP[S1:]])
-        return P, JP, S1
+        return P, JP, ix.S1
 
     def violation(self, z: np.ndarray, words: tuple[int, int] | None = None) -> float:
         """Largest constraint violation at z with the shortest CSC words there (0 when
@@ -365,13 +399,17 @@ class PrerelocationProgram:
     def obstacles_near(self, z: np.ndarray, distance: float) -> np.ndarray:
         """(o,) which obstacles come within `distance` (m) of the surrogate discs along the
         pushes at z (shortest CSC words at z)."""
+        return self.near_and_violation(z, distance)[0]
+
+    def near_and_violation(self, z: np.ndarray, distance: float) -> tuple[np.ndarray, float]:
+        """`obstacles_near(z, distance)` and `violation(z)` from one evaluation.  With
+        distance >= 0 the violation is also that of any program whose obstacles include the
+        near ones (the others' rows are below -distance <= 0 at z)."""
         o = len(self.obstacles)
-        if not o:
-            return np.zeros(0, dtype=bool)
         words = self.best_words(z)
         e = self.evaluate(z, words, None, self.layout(z, words))
-        clearance = e.worst[-2 * o :].reshape(2, o)
-        return (clearance > -distance).any(axis=0)
+        near = (e.worst[-2 * o :].reshape(2, o) > -distance).any(axis=0) if o else np.zeros(0, dtype=bool)
+        return near, max(0.0, float(e.worst.max()))
 
     def obstacles_hit(self, z: np.ndarray) -> np.ndarray:
         """(o,) which obstacles the surrogate discs along the pushes at z overlap."""
@@ -394,10 +432,20 @@ class PrerelocationProgram:
     def shortest(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The true cost (N,) of many o_pre (N, 3): shortest paths of the motion primitive
         (every word), with the words (N,), (N,) of P1 and P2."""
+        Z = np.asarray(Z, dtype=float).reshape(-1, 3)
+        key = b"shortest" + Z.tobytes() if len(Z) == 1 else None  # single points recur (seed, solve ends)
+        cached = self._words.get(key) if key is not None else None
+        if cached is not None:
+            return cached
         A, B = self.batch_end_poses(Z)
         p1 = self.primitive.shortest(np.broadcast_to(self.p_s, A.shape), A, self.radius)
         p2 = self.primitive.shortest(B, np.broadcast_to(self.p_g, B.shape), self.radius)
-        return p1.length + p2.length, p1.word, p2.word
+        out = p1.length + p2.length, p1.word, p2.word
+        if key is not None:
+            if len(self._words) > 4096:
+                self._words.clear()
+            self._words[key] = out
+        return out
 
 
 def smooth_max_rows(values: np.ndarray, jac: np.ndarray, sharpness: float = KS_SHARPNESS):
@@ -409,6 +457,18 @@ def smooth_max_rows(values: np.ndarray, jac: np.ndarray, sharpness: float = KS_S
     total = w.sum(axis=1)
     grad = np.einsum("rn,rnk->rk", w, jac) / total[:, None]
     return top + np.log(total) / sharpness, grad, top
+
+
+def smooth_max_split(values: np.ndarray, jac: np.ndarray, split: int, sharpness: float = KS_SHARPNESS):
+    """`smooth_max_rows` of the two parts [:split] and [split:] of each row (r, n) at once:
+    the aggregates (2 r,), their gradients (2 r, 3) and exact maxima (2 r,), part 0's rows
+    first."""
+    idx = [0, split]
+    top = np.maximum.reduceat(values, idx, axis=1)  # (r, 2)
+    w = np.exp(sharpness * (values - np.repeat(top, (split, values.shape[1] - split), axis=1)))
+    total = np.add.reduceat(w, idx, axis=1)
+    grad = np.add.reduceat(w[..., None] * jac, idx, axis=1) / total[..., None]  # (r, 2, 3)
+    return (top + np.log(total) / sharpness).T.reshape(-1), grad.transpose(1, 0, 2).reshape(-1, 3), top.T.reshape(-1)
 
 
 def robot_discs(rear: float, front: float, width: float, count: int = ROBOT_DISCS) -> tuple[np.ndarray, float]:

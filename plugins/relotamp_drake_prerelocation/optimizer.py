@@ -81,6 +81,7 @@ class Descent:
     exit_code: int | None = None
     solve_time: float = 0.0
     words: tuple[int, int] | None = None
+    seed_violation: float = float("nan")  # surrogate violation at the (clipped) seed
 
 
 @dataclass
@@ -121,7 +122,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
         max_rounds: int = 3,
         constraint_rounds: int = 3,
         max_alternatives: int = 6,
-        max_seed_violation: float = 1.0,
+        max_seed_violation: float = 0.7,
         memo_size: int = 20000,
     ):
         if seeding not in SEEDINGS:
@@ -222,15 +223,24 @@ class DrakePrerelocation(PrerelocationOptimizer):
         return [_Point(Z[i], float(c[i]), program.violation(Z[i]) if inside[i] else np.inf) for i in range(len(Z))]
 
     def _descend(
-        self, program_module, program: PrerelocationProgram, z0: np.ndarray, relax_key: bytes | None
+        self,
+        program_module,
+        program: PrerelocationProgram,
+        z0: np.ndarray,
+        relax_key: bytes | None,
+        seed_violation: float | None = None,
     ) -> Descent:
         """Local solves from z0 with the word pair held fixed, switching the turn direction
         of an arc whose `arc >= 0` constraint ends active with a positive multiplier.
         With `relax_key` (BO), descend the cost alone first (no room or clearance rows;
-        memoised under that key) and start the constrained descent where that ends."""
+        memoised under that key) and start the constrained descent where that ends.
+        `seed_violation`: `program.violation(z0)` when the caller knows it (z0 in the box)."""
         z = np.clip(np.asarray(z0, dtype=float), self._box[0], self._box[1])
-        best = self._points(program, z)[0]
-        out = Descent(best.z, best.cost, best.violation)
+        if seed_violation is None:
+            best = self._points(program, z)[0]
+        else:
+            best = _Point(z, float(program.shortest(z[None])[0][0]), seed_violation)
+        out = Descent(best.z, best.cost, best.violation, seed_violation=best.violation)
         if relax_key is not None:
             first = self._memo.get(relax_key)
             if first is None:
@@ -305,8 +315,13 @@ class DrakePrerelocation(PrerelocationOptimizer):
         of obstacles in its constraints and whether every descent came from the memo."""
         full = program.with_obstacles(geo.obstacles[geo.others], geo.obstacle_radii[geo.others])
         others = np.asarray(geo.others, dtype=int)
-        # start with the objects near the seed's pushes; add the ones a result overlaps
-        active = sorted(others[full.obstacles_near(seed.z, NEAR)].tolist())
+        # start with the objects near the seed's pushes; add the ones a result overlaps.
+        # The same evaluation gives the seed's violation for every program with at least
+        # these obstacles (the others' rows are below -NEAR there), if the seed is in the box
+        near, seed_violation = full.near_and_violation(seed.z, NEAR)
+        active = sorted(others[near].tolist())
+        if seed.kind == "start" or not np.array_equal(np.clip(seed.z, self._box[0], self._box[1]), seed.z):
+            seed_violation = None
         # everything a descent depends on, so that the memo is a pure function
         base = b"".join(
             np.asarray(a, dtype=float).round(9).tobytes()
@@ -334,7 +349,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
             if descent is None:
                 cached = False
                 relax = base + b"unconstrained" if seed.kind == "start" else None
-                descent = self._descend(program_module, prog, seed.z, relax)
+                descent = self._descend(program_module, prog, seed.z, relax, seed_violation)
                 if descent.status != TIMED_OUT:  # a cut descent may go further with more time
                     if len(self._memo) >= self.memo_size:
                         self._memo.clear()
@@ -352,7 +367,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
     def solve(
         self, ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem, deadline: float
     ) -> PrerelocationResult:
-        t0 = time.monotonic()
+        t0, c0 = time.monotonic(), time.process_time()
         from relotamp_drake_prerelocation import program  # pydrake, only when an optimiser runs
 
         if self._options is None:
@@ -401,7 +416,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
                 if time.monotonic() >= deadline:
                     timed_out = True
                     break
-                t1 = time.monotonic()
+                t1, c1 = time.monotonic(), time.process_time()
                 descent, n_obstacles, cached = self._optimise(program, geo, prog, seed)
                 seed_cost = float(prog.shortest(seed.z[None])[0][0])
                 record = {
@@ -417,9 +432,11 @@ class DrakePrerelocation(PrerelocationOptimizer):
                     "solves": descent.solves,
                     "evaluations": descent.evaluations,
                     "constraint_violation": _num(descent.violation),
+                    "seed_violation": _num(descent.seed_violation),
                     "obstacle_constraints": n_obstacles,
                     "memoised": cached,
                     "wall_time": time.monotonic() - t1,
+                    "cpu_time": time.process_time() - c1,
                 }
                 if seed.kind != "start":
                     turn = required_turn(problem.start_pose, problem.goal_pose, X_OR[k], X_OR[b], 1)
@@ -443,6 +460,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
             "candidates": len(results),
             "cost": _num(results[0].cost) if results else None,
             "wall_time": time.monotonic() - t0,
+            "cpu_time": time.process_time() - c0,
             "runs": runs,
         }
         if not results:

@@ -33,9 +33,12 @@ from relotamp_drake_prerelocation.model import Evaluation, Layout, Prerelocation
 
 SOLVERS = {"snopt": SnoptSolver, "ipopt": IpoptSolver, "nlopt": NloptSolver}
 
-#: defaults tuned for a 3-variable program in metres; `solver_options` override them
+#: defaults tuned for a 3-variable program in metres; `solver_options` override them.
+#: SNOPT's "Verify level" -1: the gradients are analytic (and tested against central
+#: differences), so SNOPT's own finite-difference check at the start of every solve would
+#: only cost evaluations; it does not change the iterates
 DEFAULT_OPTIONS: dict[str, dict[str, Any]] = {
-    "snopt": {"Major optimality tolerance": 1e-4, "Major feasibility tolerance": 1e-5},
+    "snopt": {"Major optimality tolerance": 1e-4, "Major feasibility tolerance": 1e-5, "Verify level": -1},
     "ipopt": {"print_level": 0, "tol": 1e-6, "acceptable_tol": 1e-4},
     "nlopt": {NloptSolver.AlgorithmName(): "LD_SLSQP", NloptSolver.XRelativeToleranceName(): 1e-7},
 }

@@ -56,7 +56,12 @@ def _on_branch(raw: float, ref: float | None) -> float:
 
 
 def csc(
-    A: np.ndarray, B: np.ndarray, radius: float, word: int, branch: tuple[float, float] | None = None
+    A: np.ndarray,
+    B: np.ndarray,
+    radius: float,
+    word: int,
+    branch: tuple[float, float] | None = None,
+    derivatives: bool = True,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray]:
     """One CSC word from pose A to pose B.
 
@@ -64,7 +69,8 @@ def csc(
     the segment lengths in metres (arcs signed on `branch`, which holds reference arc
     angles in radians; None = [0, 2π)), their Jacobians w.r.t. (x, y, θ) of both poses, and
     the existence margin `exist` (|V|^2 − 4 for LSR / RSL, which must be >= 0; 1 for the
-    others) with its gradients.
+    others) with its gradients.  `derivatives=False`: the lengths and margin only (the
+    Jacobians and gradients are None), for choosing a word.
     """
     r = radius
     t1, t3 = CSC_TURNS[word]
@@ -104,12 +110,15 @@ def csc(
         k = -2.0 * t1 / (p * p + 4.0)
         gpsi = (gphi[0] + k * gp[0], gphi[1] + k * gp[1])
         exist = p2
-        dexA = np.array([2 * (Vx * dVa[0][i] + Vy * dVa[1][i]) for i in range(3)])
-        dexB = np.array([2 * (Vx * dVb[0][i] + Vy * dVb[1][i]) for i in range(3)])
+        if derivatives:
+            dexA = np.array([2 * (Vx * dVa[0][i] + Vy * dVa[1][i]) for i in range(3)])
+            dexB = np.array([2 * (Vx * dVb[0][i] + Vy * dVb[1][i]) for i in range(3)])
     ref1, ref3 = branch if branch is not None else (None, None)
     a1 = _on_branch(t1 * (psi - A[2]), ref1)
     a3 = _on_branch(t3 * (B[2] - psi), ref3)
     seg = np.array([r * a1, r * p, r * a3])
+    if not derivatives:
+        return seg, None, None, exist, None, None
     dA = np.empty((3, 3))
     dB = np.empty((3, 3))
     for i in range(3):
@@ -128,7 +137,7 @@ def best_csc(A: np.ndarray, B: np.ndarray, radius: float) -> tuple[int, float]:
     """The shortest CSC word from A to B and its length (ties: the lower code)."""
     best, length = 0, math.inf
     for w in range(4):
-        seg, _, _, exist, _, _ = csc(A, B, radius, w)
+        seg, _, _, exist, _, _ = csc(A, B, radius, w, derivatives=False)
         total = float(seg.sum()) if exist >= 0.0 else math.inf
         if total < length - 1e-12:
             best, length = w, total

@@ -7,6 +7,7 @@ exactly at the verifier's spacing, and returns the actions and the next world st
 
 from __future__ import annotations
 
+import heapq
 import time
 from dataclasses import dataclass, field
 
@@ -53,10 +54,14 @@ class Step:
 
 def candidates(
     ctx: PlanningContext, state: WorldState, graph: PTGraph, with_prerelocation: bool = True
-) -> list[Candidate]:
+) -> CandidateQueue:
     """Every (object, start face, goal face) rearrangement, cheapest first.  Start faces
-    whose pushing pose has no room behind it for the robot to drive in are left out."""
-    out: list[Candidate] = []
+    whose pushing pose has no room behind it for the robot to drive in are left out.
+
+    Prerelocations are solved lazily (`CandidateQueue`): in the same order as if all were
+    solved first, but each only when a sequencer's iteration reaches its lower bound."""
+    ready: list[Candidate] = []
+    pending: list[tuple[float, PrerelocationProblem]] = []
     for j in state.unarranged:
         # a start face counts only if the robot can drive into its pushing pose (or is there)
         starts = ctx.pushing_poses(j, state.poses[j])
@@ -69,31 +74,202 @@ def candidates(
         for k, l_face in pairs:
             route = routes_by_face[k].get(l_face)
             if route is not None:
-                out.append(Candidate(j, k, l_face, route.cost, route=route))
+                ready.append(Candidate(j, k, l_face, route.cost, route=route))
                 routed.add((k, l_face))
         if with_prerelocation and ctx.prerelocation is not None:
             # the paper: a prerelocation wherever the direct (k, l) push is infeasible
-            out += prerelocation_candidates(ctx, state, j, [p for p in pairs if p not in routed])
-    return sorted(out, key=Candidate.sort_key)
+            pending += prerelocation_problems(ctx, state, j, [p for p in pairs if p not in routed])
+    return CandidateQueue(ctx, state, ready, pending)
+
+
+def prerelocation_problems(
+    ctx: PlanningContext, state: WorldState, j: int, pairs
+) -> list[tuple[float, PrerelocationProblem]]:
+    """The prerelocation problems of object j's (start face, goal face) pairs, each with a
+    lower bound on the cost of any prerelocation that solves it (`prerelocation_lower_bound`);
+    problems that no departure face can finish are left out."""
+    start_poses = ctx.pushing_poses(j, state.poses[j])
+    goal_poses = ctx.pushing_poses(j, ctx.goal_poses[j])
+    goal_pairs = ctx.goal_face_pairs(j)
+    out = []
+    for k, l_face in pairs:
+        problem = PrerelocationProblem(j, k, l_face, start_poses[k], goal_poses[l_face])
+        bound = prerelocation_lower_bound(ctx, problem, goal_pairs)
+        if np.isfinite(bound):
+            out.append((bound, problem))
+    return out
+
+
+def prerelocation_lower_bound(
+    ctx: PlanningContext, problem: PrerelocationProblem, goal_pairs: list[tuple[int, int]] | None = None
+) -> float:
+    """No prerelocation of `problem` costs less than this (m); inf when none can exist.
+
+    Valid for every optimiser, since a result's cost is the length of its two pushes of the
+    motion primitive at ρ_push, each a path of curvature at most 1/ρ.  Such a path from
+    pose p to pose q is at least |q - p| long, and at least ρ·(the angle between their
+    headings), as it turns by at most L/ρ.  For o_pre = (c, θ) and a departure face b (one
+    that pushes the object into its goal pose) the arrival pose A = o_pre * X_OR_k has
+    heading θ + φ_k, the departure pose B = o_pre * X_OR_b heading θ + φ_b, and
+    B - A = R(θ)(r_b - r_k).  With r1(θ), r2(θ) the two heading bounds and
+    w(θ) = p_g - p_s - R(θ)(r_b - r_k), minimising max(|u|, r1) + max(|w - u|, r2) over the
+    translation (u = A - p_s) gives
+
+        L(P1) + L(P2) >= f(θ) = max(r1(θ) + r2(θ), |w(θ)|),
+
+    and f is minimised over θ on a grid of `BOUND_HEADINGS` angles, less the most f can
+    dip between grid points (it is Lipschitz with constant max(2ρ, |r_b - r_k|)).  This is
+    at least |p_g - p_s| - |r_b - r_k| (the triangle inequality) and at least ρ min(Δ, 2π - Δ)
+    for the object's fixed net turn Δ (the paper's Theorem IV.1).  `goal_pairs`:
+    `ctx.goal_face_pairs(obj)` when the caller has it."""
+    j, l_face = problem.obj, problem.goal_face
+    faces = [b for b, g in (ctx.goal_face_pairs(j) if goal_pairs is None else goal_pairs) if g == l_face]
+    if not faces:
+        return float("inf")
+    at_origin = ctx.pushing_poses(j, np.zeros(3))  # (K, 3): the pushing poses in the object frame
+    X_OR, X_k = at_origin[faces], at_origin[problem.start_face]
+    p_s, p_g = np.asarray(problem.start_pose, float), np.asarray(problem.goal_pose, float)
+    rho = ctx.rho_push
+    theta = np.linspace(-np.pi, np.pi, BOUND_HEADINGS, endpoint=False)  # (N,)
+    c, s = np.cos(theta), np.sin(theta)
+    d = X_OR[:, :2] - X_k[:2]  # (F, 2): r_b - r_k
+    wx = p_g[0] - p_s[0] - (c * d[:, 0, None] - s * d[:, 1, None])  # (F, N)
+    wy = p_g[1] - p_s[1] - (s * d[:, 0, None] + c * d[:, 1, None])
+    r1 = rho * np.abs(_wrap(theta + X_k[2] - p_s[2]))  # (N,)
+    r2 = rho * np.abs(_wrap(theta[None] + X_OR[:, 2, None] - p_g[2]))  # (F, N)
+    f = np.maximum(r1 + r2, np.hypot(wx, wy))
+    dip = np.maximum(2 * rho, np.hypot(d[:, 0], d[:, 1])) * np.pi / BOUND_HEADINGS  # L h / 2
+    coupled = f.min(axis=1) - dip
+    # the two bounds on their own (exact, no grid): the coupled one is at least as strong
+    straight = np.hypot(*(p_g[:2] - p_s[:2])) - np.hypot(d[:, 0], d[:, 1])
+    rotation = rho * np.abs(_wrap(p_g[2] - p_s[2] - (X_OR[:, 2] - X_k[2])))
+    per_face = np.maximum(coupled, np.maximum(straight, rotation))
+    # a margin for rounding: the bound must never exceed a true cost
+    return float(max(0.0, per_face.min() - BOUND_SLACK))
+
+
+def _wrap(a):
+    """Angles in [-π, π)."""
+    return np.mod(np.asarray(a) + np.pi, 2 * np.pi) - np.pi
+
+
+#: subtracted from every lower bound (m) so that rounding never lifts it above a true cost
+BOUND_SLACK = 1e-7
+#: headings θ of o_pre on which the coupled bound of `prerelocation_lower_bound` is taken
+BOUND_HEADINGS = 720
+
+
+def solve_prerelocation(ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem) -> Candidate | None:
+    """Ask the optimiser for one problem, record its statistics; the candidate or None."""
+    t0 = time.monotonic()
+    result = ctx.prerelocation.solve(ctx, state, problem, ctx.deadline)
+    ctx.stats.optimizer_calls += 1
+    ctx.stats.optimizer_time += time.monotonic() - t0
+    j, k, l_face = problem.obj, problem.start_face, problem.goal_face
+    if result.stats:
+        ctx.optimizer_records.append({"object": ctx.names[j], "start_face": k, "goal_face": l_face, **result.stats})
+    if not result.success:
+        return None
+    return Candidate(j, k, l_face, result.cost, prerelocation=result)
 
 
 def prerelocation_candidates(ctx: PlanningContext, state: WorldState, j: int, pairs) -> list[Candidate]:
+    """Solve every prerelocation problem of object j's pairs now (the eager form)."""
     out = []
-    start_poses = ctx.pushing_poses(j, state.poses[j])
-    goal_poses = ctx.pushing_poses(j, ctx.goal_poses[j])
-    for k, l_face in pairs:
+    for _, problem in prerelocation_problems(ctx, state, j, pairs):
         if ctx.expired():
             break
-        problem = PrerelocationProblem(j, k, l_face, start_poses[k], goal_poses[l_face])
-        t0 = time.monotonic()
-        result = ctx.prerelocation.solve(ctx, state, problem, ctx.deadline)
-        ctx.stats.optimizer_calls += 1
-        ctx.stats.optimizer_time += time.monotonic() - t0
-        if result.stats:
-            ctx.optimizer_records.append({"object": ctx.names[j], "start_face": k, "goal_face": l_face, **result.stats})
-        if result.success:
-            out.append(Candidate(j, k, l_face, result.cost, prerelocation=result))
+        cand = solve_prerelocation(ctx, state, problem)
+        if cand is not None:
+            out.append(cand)
     return out
+
+
+class CandidateQueue:
+    """The candidates of one world state, cheapest first, with prerelocations solved lazily.
+
+    A sequencer consumes candidates in cost order and usually stops at the first it can
+    realise, so most prerelocation problems need never be optimised.  Each pending problem
+    waits in a heap under its lower bound; when it reaches the top it is solved and
+    re-inserted under its cost (or dropped on failure).  A candidate is handed out only when
+    no pending bound is below it, so the order is exactly that of solving everything first
+    and sorting by `Candidate.sort_key` (a pending entry sorts before a candidate of equal
+    rounded cost).  Supports iteration, indexing, slicing from the front, `bool` and `len`
+    (which solves everything)."""
+
+    def __init__(
+        self,
+        ctx: PlanningContext,
+        state: WorldState,
+        ready: list[Candidate],
+        pending: list[tuple[float, PrerelocationProblem]],
+        limit: int | None = None,
+        _shared: dict | None = None,
+    ):
+        self._limit = limit
+        if _shared is None:
+            heap: list[tuple] = [(*_key(c.cost, 0), c.obj, c.start_face, c.goal_face, c) for c in ready]
+            heap += [(*_key(b, -1), p.obj, p.start_face, p.goal_face, p) for b, p in pending]
+            heapq.heapify(heap)
+            _shared = {"ctx": ctx, "state": state, "heap": heap, "out": []}
+        self._shared = _shared
+
+    def _fill(self, n: float) -> None:
+        """Hand out candidates until `n` are out (or none is left)."""
+        sh = self._shared
+        ctx, heap, out = sh["ctx"], sh["heap"], sh["out"]
+        if self._limit is not None:
+            n = min(n, self._limit)
+        while len(out) < n and heap:
+            entry = heapq.heappop(heap)
+            item = entry[-1]
+            if isinstance(item, Candidate):
+                out.append(item)
+                continue
+            if ctx.expired():  # as the eager form: no new optimisation past the deadline
+                continue
+            cand = solve_prerelocation(ctx, sh["state"], item)
+            if cand is not None:
+                heapq.heappush(heap, (*_key(cand.cost, 0), cand.obj, cand.start_face, cand.goal_face, cand))
+
+    def _count(self) -> int:
+        out = len(self._shared["out"])
+        return out if self._limit is None else min(out, self._limit)
+
+    def __iter__(self):
+        i = 0
+        while True:
+            self._fill(i + 1)
+            if i >= self._count():
+                return
+            yield self._shared["out"][i]
+            i += 1
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            if index.start not in (None, 0) or index.step not in (None, 1) or (index.stop or 0) < 0:
+                return list(self)[index]
+            limit = index.stop if self._limit is None or index.stop is None else min(index.stop, self._limit)
+            return CandidateQueue(self._shared["ctx"], self._shared["state"], [], [], limit, self._shared)
+        if index < 0:
+            return list(self)[index]
+        self._fill(index + 1)
+        if index >= self._count():
+            raise IndexError("candidate index out of range")
+        return self._shared["out"][index]
+
+    def __bool__(self) -> bool:
+        self._fill(1)
+        return self._count() > 0
+
+    def __len__(self) -> int:
+        self._fill(float("inf"))
+        return self._count()
+
+
+def _key(cost: float, kind: int) -> tuple[float, int]:
+    """Heap key: rounded cost as `Candidate.sort_key`, pending bounds (-1) before candidates (0)."""
+    return (round(float(cost), 9), kind)
 
 
 def _dubins_pieces(ctx: PlanningContext, word: int, segs: np.ndarray) -> list[PathPiece]:
