@@ -20,7 +20,7 @@ from relotamp.errors import InputError, UnknownComponentError
 #: the paper's comparison, the default `--methods`
 PAPER_METHODS = ("plrs-push", "relopush", "relopush-b", "relopush-bo", "relopush-boss")
 FULL = {"instances": "0:100", "budget": 1200.0}
-QUICK = {"instances": "0:5", "budget": 60.0}
+QUICK = {"instances": "0:3", "budget": 60.0}
 DEFAULT_OUT = "bench-out"
 DEFAULT_GRACE = 15.0
 
@@ -147,7 +147,7 @@ def bench(
     ),
     methods: str = typer.Option(",".join(PAPER_METHODS), "--methods", help="comma-separated method presets"),
     instances: str | None = typer.Option(
-        None, "--instances", help="START:STOP of each scenario (default 0:100; --quick 0:5)"
+        None, "--instances", help="START:STOP of each scenario (default 0:100; --quick 0:3)"
     ),
     budget: float | None = typer.Option(None, "--budget", help="seconds per run (default 1200; --quick 60)"),
     seeds: str = typer.Option("0", "--seeds", help="comma-separated planner seeds, or START:STOP"),
@@ -163,7 +163,7 @@ def bench(
     out_dir: Path | None = typer.Option(
         None, "--out", help=f"benchmark directory (default {DEFAULT_OUT}; --quick {DEFAULT_OUT}-quick)"
     ),
-    quick: bool = typer.Option(False, "--quick", help="a small slice: instances 0:5, budget 60 s (unless given)"),
+    quick: bool = typer.Option(False, "--quick", help="a small slice: instances 0:3, budget 60 s (unless given)"),
 ) -> None:
     """Run the benchmark suite; records go to DIR/ledger.jsonl, and a rerun resumes."""
     from relotamp.bench.ledger import Ledger
