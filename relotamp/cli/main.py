@@ -10,6 +10,7 @@ from relotamp import __version__
 from relotamp.cli import (
     bench_commands,
     bench_suite_commands,
+    claims_commands,
     plan_commands,
     plan_file_commands,
     plugin_commands,
@@ -67,3 +68,4 @@ app.command("bench-primitives")(bench_commands.bench_primitives)
 app.command("bench-graph")(bench_commands.bench_graph)
 app.command("report")(report_commands.report)
 app.add_typer(scenario_commands.app, name="scenarios")
+app.command("bench-claims")(claims_commands.bench_claims)
