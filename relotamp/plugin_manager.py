@@ -109,7 +109,9 @@ def load_plugins(
         try:
             candidates.append((name, ENV_EXTRA, "-", importlib.import_module(name)))
         except Exception as exc:  # noqa: BLE001 - as for entry points
-            _fail(f"{ENV_EXTRA} plugin '{name}' failed to load: {type(exc).__name__}: {exc}", strict, result.failures, exc)
+            _fail(
+                f"{ENV_EXTRA} plugin '{name}' failed to load: {type(exc).__name__}: {exc}", strict, result.failures, exc
+            )
     for name, module in extra:
         candidates.append((name, "in-process", "-", module))
 

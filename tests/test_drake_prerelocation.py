@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 import time
@@ -59,7 +60,7 @@ def test_presets_plan_with_a_verified_prerelocation(method):
     assert verify_plan(task, result.plan).ok
     kinds = [a.kind for a in result.plan.actions]
     assert kinds == ["transit", "prerelocation", "transit", "push"]
-    assert result.plan.meta.method == f"{method}-v1"
+    assert result.plan.meta.method == f"{method}-v2"  # v2: the DFS forward check
     optimizer = "drake-boss" if method == "relopush-boss" else "drake-bo"
     assert result.plan.meta.components["optimizer"].name == optimizer
     records = result.plan.meta.optimizer_records
@@ -475,3 +476,145 @@ def test_prerelocation_lower_bound_holds_for_any_intermediate_pose():
             straight = np.hypot(*(goals[l_face][:2] - starts[k][:2])) - np.hypot(*(X[faces, :2] - X[k, :2]).T)
             gaps.append(bound - np.maximum(rotation, straight).min())
     assert min(gaps) > -1e-6 and max(gaps) > 0.05
+
+
+# --- the DFS forward check (a departure from the paper's pure cost order) ---------------------------
+
+
+def test_objects_with_candidates_solves_only_route_less_objects_and_keeps_the_order(room):
+    from relotamp.planner.search import CandidateQueue
+
+    _, ctx = room
+    costs = {(0, 0): 3.0, (0, 1): 1.8, (0, 2): None, (1, 0): None}
+    pending = [(1.0, problem(ctx, 0, 0)), (1.5, problem(ctx, 0, 1)), (0.5, problem(ctx, 1, 0))]
+    fake = _FixedCosts(costs)
+    ctx.prerelocation, saved = fake, ctx.prerelocation
+    try:
+        # object 0 has a route: it counts without a single solve
+        queue = CandidateQueue(ctx, ctx.start_state, [Candidate(0, 2, 2, 2.0)], pending)
+        have = queue.objects_with_candidates()
+        assert set(have) == {0} and have[0].route is None and have[0].cost == 2.0 and fake.asked == []
+        # without a route: solved in the order of the bounds, until one succeeds
+        queue = CandidateQueue(ctx, ctx.start_state, [], pending)
+        have = queue.objects_with_candidates()
+        assert set(have) == {0} and have[0].cost == 3.0
+        assert fake.asked == [(1, 0), (0, 0)]  # (1, 0) fails, (0, 0) succeeds, (0, 1) is not needed
+        fresh = CandidateQueue(ctx, ctx.start_state, [], pending)
+        assert [c.sort_key() for c in queue] == [c.sort_key() for c in fresh]  # same order as before
+        # nothing solves: no candidate
+        fake = _FixedCosts(dict.fromkeys(costs))
+        ctx.prerelocation = fake
+        assert CandidateQueue(ctx, ctx.start_state, [], pending).objects_with_candidates() == {}
+    finally:
+        ctx.prerelocation = saved
+
+
+def test_a_prerelocation_witness_that_still_passes_the_exact_check_spares_the_solves(room):
+    from relotamp.planner.search import CandidateQueue, solve_prerelocation, still_free
+
+    _, ctx = room
+    k, g = SOLVABLE[0]
+    witness = solve_prerelocation(ctx, ctx.start_state, problem(ctx, k, g))
+    assert witness is not None and still_free(ctx, ctx.start_state, witness)
+    fake = _FixedCosts({(k, g): None})
+    ctx.prerelocation, saved = fake, ctx.prerelocation
+    try:
+        queue = CandidateQueue(ctx, ctx.start_state, [], [(1.0, problem(ctx, k, g))])
+        assert queue.objects_with_candidates({0: witness}) == {0: witness} and fake.asked == []
+        assert queue.objects_with_candidates() == {} and fake.asked == [(k, g)]  # without it: solved, fails
+    finally:
+        ctx.prerelocation = saved
+    # the exact check is redone, not assumed: the same witness moved out of the room fails
+    moved = dataclasses.replace(witness.prerelocation, o_pre=np.asarray(witness.prerelocation.o_pre) + [50.0, 0, 0])
+    assert not still_free(ctx, ctx.start_state, dataclasses.replace(witness, prerelocation=moved))
+
+
+class _Queue(list):
+    """A sequencer's candidate list with the objects the forward check finds placeable."""
+
+    def __init__(self, items, placeable):
+        super().__init__(items)
+        self.placeable = set(placeable)
+
+    def objects_with_candidates(self, witnesses=None):
+        return dict.fromkeys(self.placeable)
+
+
+def _toy_dfs(monkeypatch, n, cands, forward_check):
+    """Run the DFS on n abstract objects: `cands(done)` gives the candidate list of the state
+    where the objects in `done` are at their goals; realising a candidate places its object."""
+    import relotamp_sequencers.dfs as dfs
+
+    from relotamp.planner.search import Step
+    from relotamp.planner.state import WorldState
+
+    def state(done):
+        return WorldState(np.zeros((n, 3)), np.zeros(3), tuple(i in done for i in range(n)))
+
+    def realize(ctx, st, cand):
+        done = {i for i in range(n) if st.arranged[i]} | {cand.obj}
+        return Step([f"place {cand.obj}"], state(done)), ""
+
+    class Stats:
+        dfs_nodes = backtracks = 0
+
+    class Ctx:
+        names = [f"o{i}" for i in range(n)]
+        start_state = state(set())
+        stats = Stats()
+
+        def expired(self):
+            return False
+
+    monkeypatch.setattr(dfs, "candidates", lambda ctx, st, graph: cands({i for i in range(n) if st.arranged[i]}))
+    monkeypatch.setattr(dfs, "realize", realize)
+    monkeypatch.setattr(dfs, "PTGraph", lambda ctx, st: None)
+    seq = dfs.DepthFirstSequencer(forward_check=forward_check)
+    ctx = Ctx()
+    return seq.run(ctx), ctx.stats, seq
+
+
+def _seals_off(done):
+    """Three objects; once 0 is at its goal, 2 has no candidate (0 is the cheapest)."""
+    if done == {0}:
+        left = [1]
+    elif done == {0, 1}:
+        left = []
+    else:
+        left = [i for i in range(3) if i not in done]
+    return _Queue([Candidate(i, 0, 0, 1.0 + i) for i in left], left)
+
+
+def test_forward_check_defers_a_candidate_that_leaves_an_object_without_candidates(monkeypatch):
+    plain, plain_stats, _ = _toy_dfs(monkeypatch, 3, _seals_off, False)
+    checked, checked_stats, seq = _toy_dfs(monkeypatch, 3, _seals_off, True)
+    assert plain.success and checked.success
+    # the paper's cost order dives into the subtree of 0 first and has to backtrack out of it
+    assert plain.actions[0] == "place 1" and plain_stats.backtracks >= 1
+    # the forward check puts 0 off at the root and takes the next candidate at once
+    assert checked.actions == ["place 1", "place 2", "place 0"] and checked_stats.backtracks == 0
+    assert seq.deferred == 2  # 0 at the root, then 0 again after 1 (it would seal off 2)
+
+
+def test_forward_check_still_searches_the_deferred_candidates(monkeypatch):
+    """Nothing is pruned: when the check is wrong (here it finds nothing for 1, which has a
+    candidate), the deferred child is searched after the others and succeeds."""
+
+    def cands(done):
+        if done == {0}:
+            return _Queue([Candidate(1, 0, 0, 1.0)], [])
+        return _Queue([Candidate(0, 0, 0, 1.0)] if not done else [], [0, 1])
+
+    out, _, seq = _toy_dfs(monkeypatch, 2, cands, True)
+    assert out.success and out.actions == ["place 0", "place 1"] and seq.deferred == 1
+
+
+def test_forward_check_option_is_validated_and_on_in_the_optimised_presets():
+    from relotamp_methods.presets import PRESETS
+    from relotamp_sequencers.dfs import DepthFirstSequencer
+
+    with pytest.raises(ValueError, match="forward_check"):
+        DepthFirstSequencer(forward_check="yes")
+    presets = {p.name: p for p in PRESETS}
+    for method, on in (("relopush-boss", True), ("relopush-bo", True), ("relopush-b", False)):
+        assert presets[method].options.get("dfs", {}).get("forward_check", False) is on

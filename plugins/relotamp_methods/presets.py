@@ -14,6 +14,11 @@ COMMON = {
     "options": {"hybrid-astar": {"max_expansions": 4000}},
 }
 
+#: the Drake-optimised methods add the DFS's forward check (docs/methods.md): their cheap
+#: prerelocations otherwise fill goals early that seal off other objects' goals
+#: (measured on boss-m10..m12); version 2 of both presets
+OPTIMISED = {**COMMON, "options": {**COMMON["options"], "dfs": {"forward_check": True}}}
+
 PRESETS = [
     MethodPreset(
         name="plrs-push",
@@ -41,18 +46,18 @@ PRESETS = [
     ),
     MethodPreset(
         name="relopush-bo",
-        version=1,
+        version=2,
         sequencer="dfs",
         optimizer="drake-bo",
-        **COMMON,
+        **OPTIMISED,
         description="ReloPush-BO: depth-first search, prerelocation optimised with Drake from the object's start pose",
     ),
     MethodPreset(
         name="relopush-boss",
-        version=1,
+        version=2,
         sequencer="dfs",
         optimizer="drake-boss",
-        **COMMON,
+        **OPTIMISED,
         description="ReloPush-BOSS: depth-first search, prerelocation optimised with Drake from the two BOSS seeds",
     ),
 ]

@@ -17,6 +17,7 @@ from relotamp.interfaces import PathPiece, PrerelocationProblem, PrerelocationRe
 from relotamp.plan.model import Action
 from relotamp.planner.actions import end_pose, push_action, segment, transit_action
 from relotamp.planner.context import PlanningContext
+from relotamp.planner.prerelocation_checks import arrival_pushes, departure_pushes, departures_approachable
 from relotamp.planner.ptgraph import GraphPath, PTGraph
 from relotamp.planner.state import WorldState
 
@@ -173,6 +174,19 @@ def solve_prerelocation(ctx: PlanningContext, state: WorldState, problem: Prerel
     return Candidate(j, k, l_face, result.cost, prerelocation=result)
 
 
+def still_free(ctx: PlanningContext, state: WorldState, cand: Candidate) -> bool:
+    """Does a prerelocation candidate found in an earlier state pass the exact check in
+    `state` (the object where it was)?  Both pushes free, departure face approachable."""
+    pre, j, k, g = cand.prerelocation, cand.obj, cand.start_face, cand.goal_face
+    at = ctx.pushing_poses(j, np.asarray(pre.o_pre, dtype=float))
+    b = pre.departure_face
+    p1 = arrival_pushes(ctx, state, j, at[k][None], np.array([k]))
+    p2 = departure_pushes(ctx, state, j, at[b][None], np.array([b]), np.array([g]))
+    if not (p1.free()[0] and p2.free()[0]):
+        return False
+    return bool(departures_approachable(ctx, state, j, at[b][None])[0])
+
+
 def prerelocation_candidates(ctx: PlanningContext, state: WorldState, j: int, pairs) -> list[Candidate]:
     """Solve every prerelocation problem of object j's pairs now (the eager form)."""
     out = []
@@ -231,6 +245,47 @@ class CandidateQueue:
             cand = solve_prerelocation(ctx, sh["state"], item)
             if cand is not None:
                 heapq.heappush(heap, (*_key(cand.cost, 0), cand.obj, cand.start_face, cand.goal_face, cand))
+
+    def objects_with_candidates(self, witnesses: dict[int, Candidate] | None = None) -> dict[int, Candidate]:
+        """A candidate for each object that has one: a route, else a prerelocation.
+
+        `witnesses` (an object's candidate in a state before this one, e.g. the parent's)
+        spare most solves: a prerelocation witness of an object without a route counts when
+        its pushes and departure face still pass the exact check here.  Otherwise the
+        object's prerelocation problems are solved in the order of their bounds until one
+        succeeds; each solved problem takes its place in the queue as in `_fill`, so the
+        queue's order is unchanged.  Past the deadline an unsolved object counts, with no
+        candidate to show (None): unknown is not dead."""
+        sh = self._shared
+        ctx, state, heap = sh["ctx"], sh["state"], sh["heap"]
+        have: dict[int, Candidate] = {}
+        for c in [*sh["out"], *(e[-1] for e in heap if isinstance(e[-1], Candidate))]:
+            if c.obj not in have or c.route is not None:
+                have[c.obj] = c
+        pending: dict[int, list[tuple]] = {}
+        for entry in heap:
+            if not isinstance(entry[-1], Candidate) and entry[-1].obj not in have:
+                pending.setdefault(entry[-1].obj, []).append(entry)
+        done: set[int] = set()  # ids of the pending entries solved here
+        for obj in sorted(pending):
+            w = (witnesses or {}).get(obj)
+            if w is not None and w.prerelocation is not None and still_free(ctx, state, w):
+                have[obj] = w
+                continue
+            for entry in sorted(pending[obj], key=lambda e: e[:-1]):
+                if ctx.expired():
+                    have[obj] = None
+                    break
+                done.add(id(entry))
+                cand = solve_prerelocation(ctx, state, entry[-1])
+                if cand is not None:
+                    heap.append((*_key(cand.cost, 0), cand.obj, cand.start_face, cand.goal_face, cand))
+                    have[obj] = cand
+                    break
+        if done:
+            heap[:] = [e for e in heap if id(e) not in done]
+            heapq.heapify(heap)
+        return have
 
     def _count(self) -> int:
         out = len(self._shared["out"])
