@@ -45,15 +45,7 @@ OPTIMIZERS = {
 SEQUENCERS = {name: registered("sequencer", name) for name in ("greedy", "dfs", "plrs")}
 
 
-@parametrize_optimizer_checks(
-    OPTIMIZERS,
-    expected_failures={
-        "drake-bo": {
-            "finds-a-prerelocation": "ReloPush-BO optimises from the start pose only and may find "
-            "no prerelocation in the 2 m room (ReloPush-BOSS adds a second seed)"
-        }
-    },
-)
+@parametrize_optimizer_checks(OPTIMIZERS)
 def test_conformance(check):
     check()
 
