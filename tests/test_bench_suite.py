@@ -266,3 +266,20 @@ def test_an_extra_plugin_that_fails_to_import_is_a_warning(monkeypatch):
     with pytest.warns(PluginLoadWarning, match="RELOTAMP_EXTRA_PLUGINS plugin 'no_such_module_for_relotamp'"):
         loaded = load_plugins()
     assert "local" in loaded.registry.names("bench_runner")
+
+
+def test_optimizer_call_times_separate_memo_hits_from_solves():
+    from relotamp.bench.worker import optimizer_call_times
+
+    records = [
+        {"wall_time": 0.040, "cpu_time": 0.030, "runs": [{"memoised": False}, {"memoised": True}]},
+        {"wall_time": 0.001, "cpu_time": 0.001, "runs": [{"memoised": True}]},  # served by the memo
+        {"wall_time": 0.020, "cpu_time": 0.010, "runs": [{"memoised": False}]},
+        {"wall_time": 0.005},  # an optimiser without per-run records or CPU time
+    ]
+    times = optimizer_call_times(records)
+    assert times["calls"] == 4 and times["fresh_calls"] == 3
+    assert times["median_wall_ms"] == pytest.approx(12.5)
+    assert times["fresh_median_wall_ms"] == pytest.approx(20.0)
+    assert times["fresh_median_cpu_ms"] == pytest.approx(20.0)
+    assert optimizer_call_times([]) is None

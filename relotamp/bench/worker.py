@@ -107,6 +107,29 @@ def n_objects_of(scenario: str) -> int | None:
         return None
 
 
+def optimizer_call_times(records: list[dict[str, Any]]) -> dict[str, Any] | None:
+    """Median time of the prerelocation optimiser's calls (ms), from the per-call records
+    the planner keeps.  `fresh` calls exclude those an optimiser served entirely from its
+    memo (runs all marked `memoised`), which is what "one solve" costs."""
+    import numpy as np
+
+    if not records:
+        return None
+
+    def medians(rs: list[dict[str, Any]], key: str) -> float | None:
+        values = [r[key] for r in rs if isinstance(r.get(key), int | float)]
+        return round(1e3 * float(np.median(values)), 3) if values else None
+
+    fresh = [r for r in records if not (r.get("runs") and all(run.get("memoised") for run in r["runs"]))]
+    return {
+        "calls": len(records),
+        "median_wall_ms": medians(records, "wall_time"),
+        "fresh_calls": len(fresh),
+        "fresh_median_wall_ms": medians(fresh, "wall_time"),
+        "fresh_median_cpu_ms": medians(fresh, "cpu_time"),
+    }
+
+
 def _plan_into(record: dict[str, Any], task: Any, spec: RunSpec) -> None:
     from relotamp.planner.planner import plan_task
 
@@ -114,6 +137,7 @@ def _plan_into(record: dict[str, Any], task: Any, spec: RunSpec) -> None:
     result = plan_task(task, method=spec.method, budget=spec.budget, seed=spec.seed)
     wall, cpu = time.monotonic() - wall0, time.process_time() - cpu0
     record["search"] = result.context.stats.model_dump()
+    record["optimizer"] = optimizer_call_times(result.context.optimizer_records)
     record["method_id"] = result.preset.id
     if result.success:
         m = result.plan.metrics
