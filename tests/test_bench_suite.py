@@ -211,6 +211,7 @@ def _comparable(record: dict) -> dict:
     drop = {"planning_time", "cpu_time", "wall_time", "started", "finished", "runner", "machine"}
     out = {k: v for k, v in record.items() if k not in drop}
     out["search"] = {k: v for k, v in (record["search"] or {}).items() if not k.endswith("_time")}
+    out["optimizer"] = {k: v for k, v in (record["optimizer"] or {}).items() if not k.endswith("_ms")}
     return out
 
 

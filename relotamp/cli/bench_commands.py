@@ -5,10 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
-from relotamp.cli.common import err, out, reports_errors
+from relotamp.cli.common import err, out, progress_bar, reports_errors
 from relotamp.errors import InputError
 
 
@@ -31,14 +30,7 @@ def bench_plan(
     if total == 0:
         raise InputError("no instances selected")
     records = []
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-    )
-    with Progress(*columns, console=err) as progress:
+    with progress_bar() as progress:
         bar = progress.add_task("planning", total=total)
         for record in run_benchmark(sets, method_list, rng, budget, seed, jobs=jobs):
             records.append(record)

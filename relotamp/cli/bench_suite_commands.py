@@ -11,10 +11,9 @@ from typing import Any
 
 import typer
 from rich.markup import escape
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
-from relotamp.cli.common import err, out, reports_errors
+from relotamp.cli.common import err, out, progress_bar, reports_errors
 from relotamp.errors import InputError, UnknownComponentError
 
 #: the paper's comparison, the default `--methods`
@@ -235,18 +234,10 @@ def _run(bench_runner: Any, todo: list[Any], ledger: Any, resumed: int) -> None:
     if not todo:
         return
     counts = {"verified": 0, "done": 0}
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TextColumn("ETA"),
-        TimeRemainingColumn(),
-    )
     handlers = _install(signal.SIGTERM, _on_sigterm), signal.getsignal(signal.SIGINT)
     records = bench_runner.run(todo)
     try:
-        with Progress(*columns, console=err, transient=False) as progress:
+        with progress_bar() as progress:
             bar = progress.add_task("0 verified / 0 done", total=len(todo))
             for record in records:
                 ledger.append(record)

@@ -6,10 +6,9 @@ import json
 from pathlib import Path
 
 import typer
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
-from relotamp.cli.common import err, out, reports_errors
+from relotamp.cli.common import err, out, progress_bar, reports_errors
 from relotamp.errors import InputError
 
 
@@ -50,14 +49,7 @@ def bench_claims(
     if not todo:
         raise InputError("no instances selected")
     edges, done = [], []
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-    )
-    with Progress(*columns, console=err) as progress:
+    with progress_bar() as progress:
         bar = progress.add_task("planning", total=len(todo))
         for record in run_claims(todo, budget, seed, jobs=jobs):
             these = record.pop("edges")

@@ -20,6 +20,28 @@ err = Console(stderr=True, emoji=False, width=None if sys.stderr.isatty() else 1
 F = TypeVar("F", bound=Callable[..., Any])
 
 
+def progress_bar() -> Any:
+    """The progress bar of every long command, on stderr: description, bar, N/M, elapsed, ETA."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    return Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+        console=err,
+    )
+
+
 def reports_errors(func: F) -> F:
     """Turn relotamp errors into a message on stderr and the error's exit code."""
 
