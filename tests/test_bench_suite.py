@@ -166,6 +166,13 @@ def test_rerun_resumes_and_writes_nothing_new(tmp_path):
     other_budget = run_cli("bench", "--scenarios", str(TASKS), "--methods", "relopush-b", "--instances", "0:1",
                            "--budget", "5", "--out", str(out))  # fmt: skip
     assert other_budget.exit_code == 2 and "another budget" in other_budget.output
+    # a record of an older version of the preset is not resumed into a newer one
+    lines = ledger.decode().splitlines()
+    older = json.loads(lines[0]) | {"method_id": "relopush-b-v0"}
+    (out / "ledger.jsonl").write_text(json.dumps(older) + "\n")
+    other_version = _bench(out)
+    assert other_version.exit_code == 2 and "relopush-b-v0" in other_version.output
+    assert "relopush-b-v1" in other_version.output
 
 
 def test_bad_methods_and_scenarios_are_refused_before_anything_runs(tmp_path):

@@ -40,8 +40,17 @@ class LedgerState:
     """What a ledger already holds: key -> budget of its record."""
 
     budgets: dict[str, float] = field(default_factory=dict)
+    #: key -> the method preset's versioned id (`relopush-boss-v2`) the record was planned with
+    method_ids: dict[str, str] = field(default_factory=dict)
     records: list[dict[str, Any]] = field(default_factory=list)
     repaired: bool = False
+
+    def remember(self, record: dict[str, Any]) -> None:
+        key = record_key(record)
+        self.budgets[key] = float(record.get("budget", "nan"))
+        if record.get("method_id"):
+            self.method_ids[key] = str(record["method_id"])
+        self.records.append(record)
 
 
 @contextmanager
@@ -152,8 +161,7 @@ class Ledger:
                 raise InputError(f"{where}: not a JSON record ({exc}); this is not a ledger relotamp wrote") from None
             if not isinstance(record, dict) or not str(record.get("format", "")).startswith("relotamp-bench-record/"):
                 raise InputError(f"{where}: not a relotamp benchmark record; choose another --out")
-            state.budgets[record_key(record)] = float(record.get("budget", "nan"))
-            state.records.append(record)
+            state.remember(record)
         return state
 
     def _move_aside(self, tail: bytes, end: int) -> None:
@@ -184,8 +192,7 @@ class Ledger:
                 written = os.write(self._fd, view)
                 view = view[written:]
             os.fsync(self._fd)
-        self.state.budgets[record_key(record)] = float(record.get("budget", "nan"))
-        self.state.records.append(record)
+        self.state.remember(record)
 
     def add_invocation(self, parameters: dict[str, Any]) -> None:
         """Append this command's parameters to `config.json` (earlier invocations are kept)."""

@@ -57,6 +57,14 @@ def _check_methods(methods: list[str]) -> None:
         )
 
 
+def _preset_ids(methods: list[str]) -> dict[str, str]:
+    """Method name -> its versioned id; a ledger never mixes two versions of one method."""
+    from relotamp.plugin_manager import default_registry
+
+    registry = default_registry()
+    return {m: registry.create("method", m).id for m in methods}
+
+
 def _scenarios(spec: str | None) -> list[Any]:
     from relotamp.bench.scenarios import list_scenarios, resolve_scenario
 
@@ -201,6 +209,14 @@ def bench(
             raise InputError(
                 f"{ledger.path} already holds {len(other)} of these runs with another budget "
                 f"({done[other[0].key]:g} s, not {budget:g} s); give the same --budget to resume, or another --out"
+            )
+        ids = _preset_ids(method_list)
+        stale = [s for s in specs if ledger.state.method_ids.get(s.key, ids[s.method]) != ids[s.method]]
+        if stale:
+            raise InputError(
+                f"{ledger.path} already holds {len(stale)} of these runs planned with "
+                f"{ledger.state.method_ids[stale[0].key]}, but the installed preset is {ids[stale[0].method]}; "
+                "give another --out to measure this version"
             )
         todo = [s for s in specs if s.key not in done]
         if len(todo) < len(specs):
