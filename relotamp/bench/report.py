@@ -319,6 +319,16 @@ def report_markdown(
 
 
 # ---------------------------------------------------------------- CSV
+def _time_cells(q: Quality) -> list[str]:
+    """Median, first and third quartile of the planning time."""
+    return [_csv_num(q.planning_time.median), _csv_num(q.planning_time.q1), _csv_num(q.planning_time.q3)]
+
+
+def _length_cells(q: Quality) -> list[str]:
+    """Mean and sd of the pushing length, then of the path length."""
+    return [_csv_num(v) for v in (q.pushing_length.mean, q.pushing_length.sd, q.path_length.mean, q.path_length.sd)]
+
+
 def summary_csv(scenarios: list[ScenarioSummary]) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -337,23 +347,13 @@ def summary_csv(scenarios: list[ScenarioSummary]) -> str:
                     _csv_num(g.success_ci[0]),
                     _csv_num(g.success_ci[1]),
                     *(g.statuses[k] for k in STATUSES[1:]),
-                    _csv_num(q.planning_time.median),
-                    _csv_num(q.planning_time.q1),
-                    _csv_num(q.planning_time.q3),
+                    *_time_cells(q),
                     _csv_num(q.cpu_time.median),
-                    _csv_num(q.pushing_length.mean),
-                    _csv_num(q.pushing_length.sd),
-                    _csv_num(q.path_length.mean),
-                    _csv_num(q.path_length.sd),
+                    *_length_cells(q),
                     _csv_num(q.prerelocations.mean),
                     c.n,
-                    _csv_num(c.planning_time.median),
-                    _csv_num(c.planning_time.q1),
-                    _csv_num(c.planning_time.q3),
-                    _csv_num(c.pushing_length.mean),
-                    _csv_num(c.pushing_length.sd),
-                    _csv_num(c.path_length.mean),
-                    _csv_num(c.path_length.sd),
+                    *_time_cells(c),
+                    *_length_cells(c),
                 ]
             )
     return buf.getvalue()
