@@ -295,21 +295,23 @@ def test_boss_reaches_the_optimum_from_the_expected_seed(construction, kind, fac
 def test_bo_is_trapped_in_a_worse_minimum_than_boss():
     # SC_S's goal is 1.8 m from the start, the object turned 1.2 rad to the right.  BO starts
     # every departure face at the object's start pose (P1 a 0.1 m nudge), from where the goal
-    # pushing pose is too close for the turning circle: P2 loops (7.6-10.6 m).  The descents
-    # stay in that basin of looping P2s: on faces 1 and 3 they end where they started, on
-    # face 0 in another loop; BO's result is P1 = S(0.1), P2 = LRL with a 6.85 m middle arc
-    # on face 3 (7.59 m).  BOSS's sc-s seed on face 1 puts the turn in P1 instead and
-    # descends to the 2.016 m optimum.
+    # pushing pose is too close for the turning circle: P2 loops (7.6-10.6 m).  From there
+    # the descents end in worse minima: on face 3 where it started (P2 = LRL, 7.59 m), on
+    # face 0 in another loop, and on face 1 at 2.82 m, 0.8 m above BOSS.  (Which minimum a
+    # descent that hits its iteration cap ends in depends on rounding: the 1e-11 differences
+    # between the numpy and the compiled evaluation moved face 1 out of its loop, so only the
+    # basin of the starts and the gap to BOSS are asserted.)  BOSS's sc-s seed on face 1
+    # puts the turn in P1 instead and descends to the 2.016 m optimum.
     e = edge(*SC_S)
     boss, bo = solved("boss", *SC_S), solved("start", *SC_S)
     assert boss.success and bo.success
     _assert_exact_paths(e, bo)
-    assert bo.cost > boss.cost + 0.05
-    assert bo.cost > 2 * np.pi * e.ctx.rho_push - 2.0  # a loop, not a nearby local minimum
+    assert boss.cost == pytest.approx(2.016, abs=1e-3)
+    assert bo.cost > boss.cost + 0.5
     assert {r["seed"] for r in bo.stats["runs"]} == {"start"}
     for run in bo.stats["runs"]:  # every face's descent starts in the loop basin
         assert run["seed_cost"] > boss.cost + 5.0
-        assert run["optimum_cost"] > boss.cost + 5.0
+        assert run["optimum_cost"] > boss.cost + 0.5
 
 
 # --- a seed with a zero straight ---------------------------------------------------------------

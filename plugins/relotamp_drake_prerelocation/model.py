@@ -1,4 +1,4 @@
-"""The prerelocation program in numpy: cost, gradient and smooth constraints (no pydrake).
+"""The prerelocation program: cost, gradient and smooth constraints (no pydrake).
 
 Decision variables z = o_pre = (x, y, θ), the object's intermediate pose.  The arrival and
 departure pushing poses are rigid offsets of z, A(z) = z * X_OR_k and B(z) = z * X_OR_b
@@ -30,17 +30,18 @@ be constrained (constraint rows, all lo <= g(z) <= hi):
 The sampled values are aggregated by a smooth maximum (Kreisselmeier-Steinhauser) into one
 row per wall and push and one per obstacle and push, which keeps the program small (the
 AutoDiff round trip through Python costs about 1.5 us per row).  Samples and discs are
-surrogates for the exact sweep, which is checked afterwards.
+surrogates for the exact sweep, which is checked afterwards.  The arithmetic of one
+evaluation is compiled (`kernel`); this module holds the program's data, words and layout.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from relotamp.interfaces import MotionPrimitive
+from relotamp_drake_prerelocation import kernel
 from relotamp_drake_prerelocation.words import CSC_TURNS, best_csc, csc
 
 #: robot footprint covered by this many discs along its length
@@ -61,65 +62,9 @@ EXIST_MARGIN = 1e-4
 
 def offset_pose(z: np.ndarray, X_OR: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """compose(z, X_OR) (3,) without angle wrapping, and its Jacobian (3, 3) w.r.t. z."""
-    c, s = math.cos(z[2]), math.sin(z[2])
-    qx, qy = X_OR[0], X_OR[1]
-    J = np.array([[1.0, 0.0, -s * qx - c * qy], [0.0, 1.0, c * qx - s * qy], [0.0, 0.0, 1.0]])
-    return np.array([z[0] + c * qx - s * qy, z[1] + s * qx + c * qy, z[2] + X_OR[2]]), J
-
-
-def _advance(X: np.ndarray, dX: np.ndarray, lengths: np.ndarray, dlengths: np.ndarray, kappa: np.ndarray, turning, inv):
-    """Poses (n, 3) after driving lengths[i] at curvature kappa[i] from X[i] (n, 3), and
-    their Jacobians (n, 3, 3) w.r.t. z given dX/dz (n, 3, 3) and dlengths/dz (n, 3);
-    `turning` (kappa != 0) and `inv` (1 / kappa, 0 on straights) are the layout's."""
-    th = X[:, 2]
-    th1 = th + kappa * lengths
-    c0, s0 = np.cos(th), np.sin(th)
-    c1, s1 = np.cos(th1), np.sin(th1)
-    dx = np.where(turning, (s1 - s0) * inv, lengths * c0)
-    dy = np.where(turning, -(c1 - c0) * inv, lengths * s0)
-    P = np.empty(X.shape)  # filled column by column: cheaper than np.stack at this size
-    P[:, 0] = X[:, 0] + dx
-    P[:, 1] = X[:, 1] + dy
-    P[:, 2] = th1
-    # d/dθ of the displacement is the displacement rotated by +90 degrees
-    dth = dX[:, 2, :]
-    J = dX.copy()
-    J[:, 0, :] += -dy[:, None] * dth + c1[:, None] * dlengths
-    J[:, 1, :] += dx[:, None] * dth + s1[:, None] * dlengths
-    J[:, 2, :] += kappa[:, None] * dlengths
-    return P, J
-
-
-def _segment_starts(p_s, B, JB, seg6, dseg6, kappa6):
-    """Start poses (6, 3) and their Jacobians (6, 3, 3) of the six segments of P1 (from
-    the fixed p_s) and P2 (from B(z)), in plain Python floats (two steps each)."""
-    seg, dseg, kappa = seg6.tolist(), dseg6.tolist(), kappa6.tolist()
-    starts, jacs = [], []
-    for push, (X0, dX0) in enumerate(((p_s, None), (B, JB))):
-        x, y, th = float(X0[0]), float(X0[1]), float(X0[2])
-        dX = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]] if dX0 is None else dX0.tolist()
-        for k in range(3):
-            i = 3 * push + k
-            starts.append((x, y, th))
-            jacs.append(dX)
-            if k == 2:
-                break
-            L, (l0, l1, l2), kap = seg[i], dseg[i], kappa[i]
-            c0, s0 = math.cos(th), math.sin(th)
-            th1 = th + kap * L
-            c1, s1 = math.cos(th1), math.sin(th1)
-            if kap != 0.0:
-                dx, dy = (s1 - s0) / kap, -(c1 - c0) / kap
-            else:
-                dx, dy = L * c0, L * s0
-            (a0, a1, a2), (b0, b1, b2), (t0, t1, t2) = dX
-            dX = [
-                [a0 - dy * t0 + c1 * l0, a1 - dy * t1 + c1 * l1, a2 - dy * t2 + c1 * l2],
-                [b0 + dx * t0 + s1 * l0, b1 + dx * t1 + s1 * l1, b2 + dx * t2 + s1 * l2],
-                [t0 + kap * l0, t1 + kap * l1, t2 + kap * l2],
-            ]
-            x, y, th = x + dx, y + dy, th1
-    return np.array(starts), np.array(jacs)
+    out, J = np.empty(3), np.empty((3, 3))
+    kernel.offset_pose_into(np.asarray(z, dtype=float), np.asarray(X_OR, dtype=float), out, J)
+    return out, J
 
 
 def sample_counts(seg: np.ndarray) -> tuple[int, int, int]:
@@ -144,17 +89,14 @@ class Body:
 
 @dataclass(frozen=True)
 class _Index:
-    """Per word pair and layout: how the samples of both pushes are batched (`_index`)."""
+    """Per word pair and layout, the fixed arrays of the compiled evaluation (`_index`)."""
 
-    kappa6: np.ndarray
-    seg_of: np.ndarray
-    frac: np.ndarray
-    kappa: np.ndarray
-    turning: np.ndarray
-    inv: np.ndarray
-    S1: int
-    Q: np.ndarray
-    radii: np.ndarray
+    turns: np.ndarray  # (4,) P1 first, P1 last, P2 first, P2 last: +1 left, -1 right
+    opposite: np.ndarray  # (2,) which words are LSR / RSL (with an existence row)
+    kappa6: np.ndarray  # (6,) curvature of the six segments
+    counts: np.ndarray  # (6,) samples per segment
+    Q1: np.ndarray  # (n + d, 2) body points then disc centres while pushing P1
+    Q2: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -206,6 +148,14 @@ class PrerelocationProgram:
     #: `constrained`), shared by the programs made with `unconstrained` / `with_obstacles`
     _indices: dict = field(default_factory=dict, repr=False)
     _words: dict = field(default_factory=dict, repr=False)
+    _room: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        # the compiled evaluation takes contiguous float arrays
+        for name in ("p_s", "p_g", "X_OR_k", "X_OR_b", "obstacle_radii"):
+            setattr(self, name, np.ascontiguousarray(getattr(self, name), dtype=float).reshape(-1))
+        self.obstacles = np.ascontiguousarray(self.obstacles, dtype=float).reshape(-1, 2)
+        self._room = np.asarray(self.room, dtype=float)
 
     def unconstrained(self) -> PrerelocationProgram:
         """The same cost with the word rows only (no room, no clearance)."""
@@ -254,140 +204,90 @@ class PrerelocationProgram:
         hi = np.concatenate([np.full(5 + exist, np.inf), np.zeros(ks)])
         return lo, hi
 
-    def _index(self, words: tuple[int, int], layout: Layout):
-        """Arrays batching every sample of both pushes (memoised per words and layout): the
-        curvature of the six segments; per sample its segment, fraction of it, curvature
-        (with `kappa != 0` and 1 / kappa); the number of P1 samples S1 (sample S1 is the
-        departure pose: segment 3 at fraction 0); the body points and discs of each sample
-        (S, n + d, 2) and the discs' radii; the split of the flattened room and clearance
-        values between the two pushes."""
+    def _index(self, words: tuple[int, int], layout: Layout) -> _Index:
+        """The fixed arrays of the compiled evaluation for one word pair and layout (memoised)."""
         key = (words, layout)
         cached = self._indices.get(key)
         if cached is None:
-            turns = [CSC_TURNS[w] for w in words]
-            kappa6 = np.array([turns[0][0], 0.0, turns[0][1], turns[1][0], 0.0, turns[1][1]]) / self.radius
-            counts = layout.counts1 + layout.counts2
-            S1 = sum(layout.counts1)
-            S2 = 1 + sum(layout.counts2)  # with the departure pose
-            seg_of = np.repeat(np.arange(6), counts)
-            frac = np.concatenate([np.arange(1, n + 1) / n for n in counts])
-            seg_of = np.insert(seg_of, S1, 3)
-            frac = np.insert(frac, S1, 0.0)
-            kappa = kappa6[seg_of]
-            turning = kappa != 0.0
-            inv = np.where(turning, 1.0 / np.where(turning, kappa, 1.0), 0.0)
-            q1 = np.concatenate([self.body1.points, self.body1.discs])
-            q2 = np.concatenate([self.body2.points, self.body2.discs])
-            Q = np.concatenate([np.repeat(q1[None], S1, 0), np.repeat(q2[None], S2, 0)])
-            radii = np.concatenate([np.repeat(self.body1.radii[None], S1, 0), np.repeat(self.body2.radii[None], S2, 0)])
-            cached = _Index(kappa6, seg_of, frac, kappa, turning, inv, S1, Q, radii)
+            turns = np.array([*CSC_TURNS[words[0]], *CSC_TURNS[words[1]]], dtype=float)
+            cached = _Index(
+                turns=turns,
+                opposite=np.array([w in OPPOSITE_WORDS for w in words]),
+                kappa6=np.array([turns[0], 0.0, turns[1], turns[2], 0.0, turns[3]]) / self.radius,
+                counts=np.array(layout.counts1 + layout.counts2, dtype=np.int64),
+                Q1=np.ascontiguousarray(np.concatenate([self.body1.points, self.body1.discs]), dtype=float),
+                Q2=np.ascontiguousarray(np.concatenate([self.body2.points, self.body2.discs]), dtype=float),
+            )
             if len(self._indices) > 64:
                 self._indices.clear()
             self._indices[key] = cached
         return cached
 
-    def _sampled_rows(self, P: np.ndarray, JP: np.ndarray, S1: int, Q: np.ndarray, radii: np.ndarray):
-        """Aggregated rows of both pushes from the samples P (S, 3) and their Jacobians:
-        room rows (P1: xmin, ymin, xmax, ymax, then P2), then clearance rows (P1: one per
-        obstacle, then P2); with Jacobians and the exact worst values."""
-        n = len(self.body1.points)
-        c, s = np.cos(P[:, 2])[:, None], np.sin(P[:, 2])[:, None]
-        qx, qy = Q[..., 0], Q[..., 1]
-        rx = c * qx - s * qy  # (S, n + d) rotated offsets
-        ry = s * qx + c * qy
-        wx = P[:, 0, None] + rx
-        wy = P[:, 1, None] + ry
-        Jx = JP[:, None, 0, :] - ry[..., None] * JP[:, None, 2, :]  # (S, n + d, 3)
-        Jy = JP[:, None, 1, :] + rx[..., None] * JP[:, None, 2, :]
-        xmin, ymin, xmax, ymax = self.room
-        px, py, pJx, pJy = wx[:, :n], wy[:, :n], Jx[:, :n], Jy[:, :n]
-        walls = np.empty((4, *px.shape))  # (4, S, n)
-        walls[0], walls[1], walls[2], walls[3] = xmin - px, ymin - py, px - xmax, py - ymax
-        walls_J = np.empty((4, *pJx.shape))
-        walls_J[0], walls_J[1], walls_J[2], walls_J[3] = -pJx, -pJy, pJx, pJy
-        walls, walls_J = walls.reshape(4, -1), walls_J.reshape(4, -1, 3)
-        g, J, worst = smooth_max_split(walls, walls_J, S1 * n)
-        g, J, worst = [g], [J], [worst]
-        o = len(self.obstacles)
-        if o:
-            cx, cy, cJx, cJy = wx[:, n:], wy[:, n:], Jx[:, n:], Jy[:, n:]  # (S, d)
-            d = cx.shape[1]
-            dx = cx[None] - self.obstacles[:, 0, None, None]  # (o, S, d)
-            dy = cy[None] - self.obstacles[:, 1, None, None]
-            dist = np.sqrt(dx * dx + dy * dy + 1e-12)
-            v = (radii[None] + self.obstacle_radii[:, None, None] - dist).reshape(o, -1)
-            vJ = (-(dx[..., None] * cJx[None] + dy[..., None] * cJy[None]) / dist[..., None]).reshape(o, -1, 3)
-            a, b, t = smooth_max_split(v, vJ, S1 * d)
-            g.append(a)
-            J.append(b)
-            worst.append(t)
-        return g, J, worst
-
     def evaluate(self, z: np.ndarray, words: tuple[int, int], branch, layout: Layout) -> Evaluation:
-        """Cost, its analytic gradient, and every constraint row with its Jacobian at z.
-        `branch` holds the reference arc angles (rad) that keep the arcs continuous.  Rows:
-        the word rows, the room rows of P1 and P2, the clearance rows of P1 and P2."""
-        z = np.asarray(z, dtype=float)
-        (A, JA, B, JB), (seg1, J1, ex1, dex1), (seg2, J2, ex2, dex2) = self.segments(z, words, branch)
-        # a turn is never of negative length: where arc >= 0 is violated the cost counts
-        # |arc|, so that the solver gains nothing by violating it
-        sg1 = np.array([np.sign(seg1[0]) or 1.0, 1.0, np.sign(seg1[2]) or 1.0])
-        sg2 = np.array([np.sign(seg2[0]) or 1.0, 1.0, np.sign(seg2[2]) or 1.0])
-        arcs = np.array([seg1[0], seg1[2], seg2[0], seg2[2]])
-        arcs_jac = np.array([J1[0], J1[2], J2[0], J2[2]])
-        exist = np.array([ex1, ex2])
-        exist_jac = np.array([dex1, dex2])
-        push1 = float(sg1 @ seg1)
-        g = [arcs, [push1]]
-        J = [arcs_jac, (sg1 @ J1)[None]]
-        worst = [-arcs, [self.min_push - push1]]
-        for i, w in enumerate(words):
-            if w in OPPOSITE_WORDS:
-                g.append(exist[i : i + 1])
-                J.append(exist_jac[i : i + 1])
-                worst.append(EXIST_MARGIN - exist[i : i + 1])
-        rg, rJ, rw = self._sampled(B, JB, seg1, J1, seg2, J2, words, layout) if self.constrained else ([], [], [])
+        """Cost, its analytic gradient, and every constraint row with its Jacobian at z
+        (compiled: `kernel.evaluate`).  `branch` holds the reference arc angles (rad) that
+        keep the arcs continuous (None: arcs in [0, 2π)).  Rows: the four arcs, L(P1), the
+        existence margins of LSR / RSL words, then (when constrained) the room rows of P1
+        and P2, the clearance rows of P1 and P2."""
+        ix = self._index(words, layout)
+        use_branch = branch is not None
+        cost, grad, seg6, dseg6, exist, dexist, g, J, worst = kernel.evaluate(
+            np.asarray(z, dtype=float),
+            self.p_s,
+            self.p_g,
+            self.X_OR_k,
+            self.X_OR_b,
+            float(self.radius),
+            ix.turns,
+            use_branch,
+            np.asarray(branch if use_branch else (0.0, 0.0, 0.0, 0.0), dtype=float),
+            ix.opposite,
+            float(self.min_push),
+            EXIST_MARGIN,
+            self.constrained,
+            ix.kappa6,
+            ix.counts,
+            ix.Q1,
+            ix.Q2,
+            len(self.body1.points),
+            self.body1.radii,
+            self.body2.radii,
+            self._room,
+            self.obstacles,
+            self.obstacle_radii,
+            KS_SHARPNESS,
+        )
+        arcs = seg6[[0, 2, 3, 5]]
         return Evaluation(
-            cost=float(sg1 @ seg1 + sg2 @ seg2),
-            grad=sg1 @ J1 + sg2 @ J2,
+            cost=float(cost),
+            grad=grad,
             arcs=arcs,
-            arcs_jac=arcs_jac,
+            arcs_jac=dseg6[[0, 2, 3, 5]],
             exist=exist,
-            exist_jac=exist_jac,
-            g=np.concatenate(g + rg),
-            J=np.concatenate(J + rJ),
-            worst=np.concatenate(worst + rw),
+            exist_jac=dexist,
+            g=g,
+            J=J,
+            worst=worst,
         )
 
     def sample_poses(self, z: np.ndarray, words: tuple[int, int], branch, layout: Layout):
         """Robot poses (S, 3) sampled along both pushes at z (P1's, then P2's from its
         departure pose), their Jacobians (S, 3, 3), and the number of P1 samples."""
-        (_, _, B, JB), (seg1, J1, *_), (seg2, J2, *_) = self.segments(np.asarray(z, dtype=float), words, branch)
-        return self._samples(B, JB, seg1, J1, seg2, J2, words, layout)
-
-    def _sampled(self, B, JB, seg1, J1, seg2, J2, words, layout):
-        """The room and clearance rows from poses sampled along both pushes."""
-        P, JP, S1 = self._samples(B, JB, seg1, J1, seg2, J2, words, layout)
         ix = self._index(words, layout)
-        return self._sampled_rows(P, JP, S1, ix.Q, ix.radii)
-
-    def _samples(self, B, JB, seg1, J1, seg2, J2, words, layout):
-        # every sample of both pushes in one batch, from the six segment starts
-        ix = self._index(words, layout)
-        seg6 = np.concatenate([seg1, seg2])
-        dseg6 = np.concatenate([J1, J2])
-        start6, dstart6 = _segment_starts(self.p_s, B, JB, seg6, dseg6, ix.kappa6)
-        frac = ix.frac
-        P, JP = _advance(
-            start6[ix.seg_of],
-            dstart6[ix.seg_of],
-            frac * seg6[ix.seg_of],
-            frac[:, None] * dseg6[ix.seg_of],
-            ix.kappa,
-            ix.turning,
-            ix.inv,
+        use_branch = branch is not None
+        B, JB, seg6, dseg6, _, _ = kernel.pushes(
+            np.asarray(z, dtype=float),
+            self.p_s,
+            self.p_g,
+            self.X_OR_k,
+            self.X_OR_b,
+            float(self.radius),
+            ix.turns,
+            use_branch,
+            np.asarray(branch if use_branch else (0.0, 0.0, 0.0, 0.0), dtype=float),
         )
-        return P, JP, ix.S1
+        P, JP, S1 = kernel.samples(self.p_s, B, JB, seg6, dseg6, ix.kappa6, ix.counts)
+        return P, JP, int(S1)
 
     def violation(self, z: np.ndarray, words: tuple[int, int] | None = None) -> float:
         """Largest constraint violation at z with the shortest CSC words there (0 when
@@ -446,29 +346,6 @@ class PrerelocationProgram:
                 self._words.clear()
             self._words[key] = out
         return out
-
-
-def smooth_max_rows(values: np.ndarray, jac: np.ndarray, sharpness: float = KS_SHARPNESS):
-    """Kreisselmeier-Steinhauser aggregate of each row of constraint values (r, n) (m): a
-    smooth upper bound of the row's maximum (by at most log(n) / sharpness), its gradient
-    (r, 3) from the Jacobians (r, n, 3), and the exact maxima (r,)."""
-    top = values.max(axis=1)
-    w = np.exp(sharpness * (values - top[:, None]))
-    total = w.sum(axis=1)
-    grad = np.einsum("rn,rnk->rk", w, jac) / total[:, None]
-    return top + np.log(total) / sharpness, grad, top
-
-
-def smooth_max_split(values: np.ndarray, jac: np.ndarray, split: int, sharpness: float = KS_SHARPNESS):
-    """`smooth_max_rows` of the two parts [:split] and [split:] of each row (r, n) at once:
-    the aggregates (2 r,), their gradients (2 r, 3) and exact maxima (2 r,), part 0's rows
-    first."""
-    idx = [0, split]
-    top = np.maximum.reduceat(values, idx, axis=1)  # (r, 2)
-    w = np.exp(sharpness * (values - np.repeat(top, (split, values.shape[1] - split), axis=1)))
-    total = np.add.reduceat(w, idx, axis=1)
-    grad = np.add.reduceat(w[..., None] * jac, idx, axis=1) / total[..., None]  # (r, 2, 3)
-    return (top + np.log(total) / sharpness).T.reshape(-1), grad.transpose(1, 0, 2).reshape(-1, 3), top.T.reshape(-1)
 
 
 def robot_discs(rear: float, front: float, width: float, count: int = ROBOT_DISCS) -> tuple[np.ndarray, float]:

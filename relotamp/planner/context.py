@@ -77,6 +77,7 @@ class PlanningContext:
 
         self.push_cache = PushCache()
         self._checker_memo: dict[bytes, SweepChecker] = {}
+        self._goal_pairs_memo: dict[int, list[tuple[int, int]]] = {}
         self._transit_memo: dict[bytes, TransitResult] = {}
 
     # --- time -------------------------------------------------------------------------
@@ -126,14 +127,18 @@ class PlanningContext:
         return bool(angle_distance(pose[2], goal[2], self.polygons[obj].symmetry_period) <= ang_tol)
 
     def goal_face_pairs(self, obj: int) -> list[tuple[int, int]]:
-        """(start face k, goal pushing face l) pairs that leave the object at its goal."""
-        goal_poses = self.pushing_poses(obj, self.goal_poses[obj])
-        pairs = []
-        for k in range(self.polygons[obj].num_faces):
-            for l_face, X_WR in enumerate(goal_poses):
-                if self.at_goal(obj, self.carried_pose(X_WR, obj, k)):
-                    pairs.append((k, l_face))
-        return pairs
+        """(start face k, goal pushing face l) pairs that leave the object at its goal
+        (memoised: they depend on the object's shape and goal only; a fresh list each call)."""
+        pairs = self._goal_pairs_memo.get(obj)
+        if pairs is None:
+            goal_poses = self.pushing_poses(obj, self.goal_poses[obj])
+            pairs = []
+            for k in range(self.polygons[obj].num_faces):
+                for l_face, X_WR in enumerate(goal_poses):
+                    if self.at_goal(obj, self.carried_pose(X_WR, obj, k)):
+                        pairs.append((k, l_face))
+            self._goal_pairs_memo[obj] = pairs
+        return list(pairs)
 
     # --- collision ------------------------------------------------------------------------
     def checker(self, state: WorldState) -> SweepChecker:
