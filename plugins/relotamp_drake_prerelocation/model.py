@@ -338,13 +338,23 @@ class PrerelocationProgram:
         if cached is not None:
             return cached
         A, B = self.batch_end_poses(Z)
-        p1 = self.primitive.shortest(np.broadcast_to(self.p_s, A.shape), A, self.radius)
-        p2 = self.primitive.shortest(B, np.broadcast_to(self.p_g, B.shape), self.radius)
-        out = p1.length + p2.length, p1.word, p2.word
+        # both pushes in one batch of the primitive (its cost is mostly per call here)
+        n = len(Z)
+        starts = np.concatenate([np.broadcast_to(self.p_s, A.shape), B])
+        ends = np.concatenate([A, np.broadcast_to(self.p_g, B.shape)])
+        paths = self.primitive.shortest(starts, ends, self.radius)
+        out = paths.length[:n] + paths.length[n:], paths.word[:n], paths.word[n:]
+        if len(self._words) > 4096:
+            self._words.clear()
         if key is not None:
-            if len(self._words) > 4096:
-                self._words.clear()
             self._words[key] = out
+        elif n <= 64:  # a batch of seeds: each will be asked for again on its own
+            for i in range(n):
+                self._words[b"shortest" + Z[i : i + 1].tobytes()] = (
+                    out[0][i : i + 1],
+                    out[1][i : i + 1],
+                    out[2][i : i + 1],
+                )
         return out
 
 
