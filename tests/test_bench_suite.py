@@ -284,10 +284,11 @@ def test_optimizer_call_times_separate_memo_hits_from_solves():
         {"wall_time": 0.001, "cpu_time": 0.001, "runs": [{"memoised": True}]},  # served by the memo
         {"wall_time": 0.020, "cpu_time": 0.010, "runs": [{"memoised": False}]},
         {"wall_time": 0.005},  # an optimiser without per-run records or CPU time
+        {"wall_time": 0.002, "cpu_time": 0.002, "runs": []},  # nothing to optimise
     ]
     times = optimizer_call_times(records)
-    assert times["calls"] == 4 and times["fresh_calls"] == 3
-    assert times["median_wall_ms"] == pytest.approx(12.5)
+    assert times["calls"] == 5 and times["fresh_calls"] == 3
+    assert times["median_wall_ms"] == pytest.approx(5.0)
     assert times["fresh_median_wall_ms"] == pytest.approx(20.0)
     assert times["fresh_median_cpu_ms"] == pytest.approx(20.0)
     assert optimizer_call_times([]) is None

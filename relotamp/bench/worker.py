@@ -109,8 +109,10 @@ def n_objects_of(scenario: str) -> int | None:
 
 def optimizer_call_times(records: list[dict[str, Any]]) -> dict[str, Any] | None:
     """Median time of the prerelocation optimiser's calls (ms), from the per-call records
-    the planner keeps.  `fresh` calls exclude those an optimiser served entirely from its
-    memo (runs all marked `memoised`), which is what "one solve" costs."""
+    the planner keeps.  `fresh` calls are what "one solve" costs: they exclude those an
+    optimiser served entirely from its memo (runs all marked `memoised`) and those in which
+    it had nothing to optimise (an empty `runs` list, e.g. no BOSS seed on any face);
+    calls of an optimiser that keeps no per-run records count."""
     import numpy as np
 
     if not records:
@@ -120,7 +122,7 @@ def optimizer_call_times(records: list[dict[str, Any]]) -> dict[str, Any] | None
         values = [r[key] for r in rs if isinstance(r.get(key), int | float)]
         return round(1e3 * float(np.median(values)), 3) if values else None
 
-    fresh = [r for r in records if not (r.get("runs") and all(run.get("memoised") for run in r["runs"]))]
+    fresh = [r for r in records if "runs" not in r or (r["runs"] and not all(run.get("memoised") for run in r["runs"]))]
     return {
         "calls": len(records),
         "median_wall_ms": medians(records, "wall_time"),
