@@ -71,7 +71,6 @@ class SearchStats(_Model):
     edges_reused: int = 0
     dfs_nodes: int = 0
     backtracks: int = 0
-    restarts: int = 0
     transit_queries: int = 0
     transit_failures: int = 0
     optimizer_calls: int = 0

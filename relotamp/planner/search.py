@@ -54,23 +54,16 @@ class Step:
 
 
 def candidates(
-    ctx: PlanningContext,
-    state: WorldState,
-    graph: PTGraph,
-    with_prerelocation: bool = True,
-    objects: set[int] | None = None,
+    ctx: PlanningContext, state: WorldState, graph: PTGraph, with_prerelocation: bool = True
 ) -> CandidateQueue:
     """Every (object, start face, goal face) rearrangement, cheapest first.  Start faces
     whose pushing pose has no room behind it for the robot to drive in are left out.
-    `objects`: only the rearrangements of these objects.
 
     Prerelocations are solved lazily (`CandidateQueue`): in the same order as if all were
     solved first, but each only when a sequencer's iteration reaches its lower bound."""
     ready: list[Candidate] = []
     pending: list[tuple[float, PrerelocationProblem]] = []
     for j in state.unarranged:
-        if objects is not None and j not in objects:
-            continue
         # a start face counts only if the robot can drive into its pushing pose (or is there)
         starts = ctx.pushing_poses(j, state.poses[j])
         reachable = ctx.approachable(starts, state) | (np.abs(starts - state.robot).max(axis=1) < 1e-9)
