@@ -44,8 +44,13 @@ def test_writes_edge_records_with_all_three_costs(cli_run):
     assert solved
     for e in solved:
         assert e["rel_gap"] == pytest.approx((e["boss"]["cost"] - e["b"]["cost"]) / e["b"]["cost"])
-        assert e["seeds"] and {s["seed"] for s in e["seeds"]} <= {"sc-s", "s-cs"}
+        kinds = {"sc-s", "s-cs", "sc-s-virtual", "s-cs-virtual", "s-cs-clipped-virtual"}
+        assert e["seeds"] and {s["seed"] for s in e["seeds"]} <= kinds
+        assert all(s["virtual"] == s["seed"].endswith("-virtual") for s in e["seeds"])
         for s in e["seeds"]:
+            if s["virtual"]:  # no construction: the theorem does not apply
+                assert s["theorem_bound"] is None and s["within_bound"] is None and s["theorem_applies"] is None
+                continue
             if s["excess"] is not None:
                 assert s["excess"] == pytest.approx(s["seed_cost"] - s["optimum_cost"])
                 assert s["within_bound"] == (s["excess"] <= s["theorem_bound"] + 1e-9)

@@ -229,9 +229,10 @@ def test_pure_arc_construction_attains_the_rotation_bound():
 @pytest.mark.xfail(
     strict=True,
     reason="limitation: the global optimum (two pure arcs, cost = the rotation bound) is an "
-    "isolated point where both pushes are single arcs; no BOSS seed exists on face 1 and the "
-    "CSC-word program cannot reach pure-arc pushes (coincident turning circles / LSR-RSL "
-    "tangency), so BOSS fails here and BO ends 6.8 m above the optimum (8.59 m)",
+    "isolated point where both pushes are single arcs; no BOSS construction exists on face 1 "
+    "and the CSC-word program cannot reach pure-arc pushes (coincident turning circles / "
+    "LSR-RSL tangency), so BOSS's best (from a virtual seed on face 3, 8.68 m) and BO's "
+    "(9.00 m) end about 7 m above the optimum (1.82 m)",
 )
 def test_boss_finds_the_pure_arc_optimum():
     e = edge(*PURE_ARCS)

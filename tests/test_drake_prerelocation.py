@@ -60,7 +60,8 @@ def test_presets_plan_with_a_verified_prerelocation(method):
     assert verify_plan(task, result.plan).ok
     kinds = [a.kind for a in result.plan.actions]
     assert kinds == ["transit", "prerelocation", "transit", "push"]
-    assert result.plan.meta.method == f"{method}-v2"  # v2: the DFS forward check
+    # v2: the DFS forward check; relopush-boss v3: virtual BOSS seeds
+    assert result.plan.meta.method == f"{method}-v{3 if method == 'relopush-boss' else 2}"
     optimizer = "drake-boss" if method == "relopush-boss" else "drake-bo"
     assert result.plan.meta.components["optimizer"].name == optimizer
     records = result.plan.meta.optimizer_records
@@ -70,7 +71,7 @@ def test_presets_plan_with_a_verified_prerelocation(method):
     for run in runs:
         assert {"seed", "seed_cost", "optimum_cost", "status", "solves", "evaluations", "wall_time"} <= set(run)
         if method == "relopush-boss":
-            assert run["seed"] in ("sc-s", "s-cs")
+            assert run["seed"] in ("sc-s", "s-cs", "sc-s-virtual", "s-cs-virtual", "s-cs-clipped-virtual")
             assert {"theorem_bound", "seed_excess", "seed_construction_cost"} <= set(run)
         else:
             assert run["seed"] == "start"
@@ -110,6 +111,9 @@ def test_theorem_bound(room):
     for k, l_face in ctx.goal_face_pairs(0):
         for run in solve(ctx, k, l_face).stats["runs"]:
             assert run["optimum_cost"] >= run["rotation_lower_bound"] - 1e-9
+            if run["seed"].endswith("-virtual"):  # no construction: no bound to check
+                assert run["theorem_bound"] is None
+                continue
             assert run["seed_cost"] <= run["seed_construction_cost"] + 1e-9
             slack = run["seed_arc"] - run["rotation_lower_bound"]
             assert run["seed_excess"] <= run["theorem_bound"] + slack + 1e-9

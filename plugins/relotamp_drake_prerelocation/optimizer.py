@@ -5,7 +5,9 @@ can push j into its goal, o_pre = (x, y, θ) minimises L(P1) + L(P2) (paper eq. 
 program is `model`, the local solves `program`):
 
 1. **Seeds.**  BOSS: the paper's two constructions (P1 = S C with P2 = S, and P1 = S with
-   P2 = C S; `seeds`).  BO: the object's start pose (the paper's uninformed ablation).
+   P2 = C S; `seeds`); a construction that would need a negative straight still gives its
+   pose as a "virtual" seed, without the theorem's bound.  BO: the object's start pose (the
+   paper's uninformed ablation).
 2. **Piecewise-smooth descent** (`_descend`).  The shortest Dubins length is only
    piecewise smooth: it jumps where the optimal word changes and has kinks where an arc is
    zero, and every BOSS seed sits on such a point (its pushes are S, S C or C S).  So each
@@ -111,7 +113,8 @@ class DrakePrerelocation(PrerelocationOptimizer):
     "ipopt" or "nlopt" with `solver_options` passed to it verbatim (Drake option names) and
     `max_iterations` its iteration cap (NLopt: evaluations / 4).  `max_rounds` local solves
     per descent, `constraint_rounds` descents while adding violated obstacles,
-    `max_alternatives` verified results returned."""
+    `max_alternatives` verified results returned.  `virtual_seeds`: a BOSS construction that
+    needs a negative straight still seeds its face (`seeds`, kind "...-virtual")."""
 
     def __init__(
         self,
@@ -124,6 +127,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
         max_alternatives: int = 6,
         max_seed_violation: float = 0.7,
         memo_size: int = 20000,
+        virtual_seeds: bool = True,
     ):
         if seeding not in SEEDINGS:
             raise ValueError(f"seeding must be one of {', '.join(map(repr, SEEDINGS))}, got {seeding!r}")
@@ -146,6 +150,9 @@ class DrakePrerelocation(PrerelocationOptimizer):
             or not max_seed_violation > 0
         ):
             raise ValueError(f"max_seed_violation must be a positive number (m), got {max_seed_violation!r}")
+        if not isinstance(virtual_seeds, bool):
+            raise ValueError(f"virtual_seeds must be true or false, got {virtual_seeds!r}")
+        self.virtual_seeds = virtual_seeds
         self.seeding = seeding
         self.name = SEEDINGS[seeding]
         self.solver = solver.lower()
@@ -404,14 +411,25 @@ class DrakePrerelocation(PrerelocationOptimizer):
                 min_push=ctx.resolution,
             )
             seeds = (
-                boss_seeds(problem.start_pose, problem.goal_pose, X_OR[k], X_OR[b], ctx.rho_push)
+                boss_seeds(
+                    problem.start_pose,
+                    problem.goal_pose,
+                    X_OR[k],
+                    X_OR[b],
+                    ctx.rho_push,
+                    self.virtual_seeds,
+                    ctx.resolution,  # a clipped seed's P1, as BO's start (`start_seed`)
+                )
                 if self.seeding == "boss"
                 else []
             )
             if self.seeding == "start":
                 seeds = [start_seed(state.poses[j], problem.start_pose, ctx.resolution)]
-            elif not seeds:
+            elif all(seed.virtual for seed in seeds):
                 unseeded.append(b)  # neither construction exists (a straight would be negative)
+            # a virtual seed outside the room is no pose at all: it is not optimised from its
+            # clipped image, as a construction's seed is (measured: hardly ever verified)
+            seeds = [s for s in seeds if not s.virtual or bool(np.all((geo.box[0] <= s.z) & (s.z <= geo.box[1])))]
             for seed in seeds:
                 if time.monotonic() >= deadline:
                     timed_out = True
@@ -440,7 +458,9 @@ class DrakePrerelocation(PrerelocationOptimizer):
                 }
                 if seed.kind != "start":
                     turn = required_turn(problem.start_pose, problem.goal_pose, X_OR[k], X_OR[b], 1)
+                    # a virtual seed has no S-C-S curve: construction cost and bound are None
                     record["seed_construction_cost"] = _num(seed.cost)
+                    record["seed_straights"] = [_num(v) for v in seed.straights]
                     record["seed_arc"] = _num(seed.arc)
                     # every prerelocation turns the object by the same angle mod 2π
                     record["rotation_lower_bound"] = _num(ctx.rho_push * min(turn, 2 * np.pi - turn))

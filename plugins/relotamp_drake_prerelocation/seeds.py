@@ -27,6 +27,19 @@ Either way θ is fixed and the two straight lengths (σ1, σ2) solve the 2×2 li
 D being the displacement of the arc (which is the same curve in both frames); a seed
 exists when σ1, σ2 >= 0.  Its cost is σ1 + ρΔ + σ2, and by the theorem it exceeds the
 optimum by at most L(S1) + L(S2) = σ1 + σ2 (when Δ is the shorter way round).
+
+Virtual seeds.  When a construction needs a negative straight it does not exist, yet the
+pose that solves the same system is still informed when one straight is non-negative: that
+half of the construction is exact there (e.g. ``s-cs`` with σ2 < 0: o_pre lies σ1 along the
+start's push line with the object's orientation; ``sc-s`` with σ1 < 0: the departure is σ2
+behind the goal on the goal's push line), and only the other push has to become a general
+Dubins path.  `boss_seeds(virtual=True)` returns that pose as ``sc-s-virtual`` /
+``s-cs-virtual`` for a construction with no real seed (for either turn), with no theorem
+bound (its `bound` is NaN), so that a face without a construction is still optimised.
+A missing ``s-cs`` also gives ``s-cs-clipped-virtual``: the construction with σ1 clipped
+to the shortest push (`min_push`), i.e. the object pushed one step along the start's push
+line, orientation unchanged, and P2 left general (where σ1 < 0 the unclipped pose lies
+behind the object, which P1 could only reach by a loop).
 """
 
 from __future__ import annotations
@@ -36,14 +49,18 @@ from dataclasses import dataclass
 import numpy as np
 
 TWO_PI = 2.0 * np.pi
+#: suffix of the seed kind of a construction that needs a negative straight
+VIRTUAL = "-virtual"
 #: |sin| between the two push directions below which the linear system is singular
 PARALLEL_TOL = 1e-9
 
 
 @dataclass(frozen=True)
 class Seed:
-    """A start for the optimiser.  `kind` is "sc-s", "s-cs" (BOSS) or "start" (BO); for
-    BOSS seeds `straights` = (σ1, σ2), `arc` = ρΔ (m) and `turn` = +1 left / −1 right."""
+    """A start for the optimiser.  `kind` is "sc-s", "s-cs" (BOSS), "sc-s-virtual",
+    "s-cs-virtual" (BOSS, a construction with a negative straight) or "start" (BO); for
+    BOSS seeds `straights` = (σ1, σ2) (one negative for a virtual seed), `arc` = ρΔ (m) and
+    `turn` = +1 left / −1 right.  A virtual seed's `cost` is NaN: no S-C-S curve exists."""
 
     kind: str
     z: np.ndarray
@@ -53,8 +70,16 @@ class Seed:
     turn: int = 0
 
     @property
+    def virtual(self) -> bool:
+        """A construction with a negative straight: an informed start, no theorem bound."""
+        return self.kind.endswith(VIRTUAL)
+
+    @property
     def bound(self) -> float:
-        """The theorem's bound on the seed's excess over the optimum, L(S1) + L(S2)."""
+        """The theorem's bound on the seed's excess over the optimum, L(S1) + L(S2) (NaN for
+        a virtual seed, to which the theorem does not apply)."""
+        if self.virtual:
+            return float("nan")
         return float(self.straights[0] + self.straights[1])
 
 
@@ -105,10 +130,19 @@ def _solve_straights(p_s, p_g, rhs) -> tuple[float, float] | None:
 
 
 def boss_seed(
-    kind: str, p_s: np.ndarray, p_g: np.ndarray, X_OR_k: np.ndarray, X_OR_b: np.ndarray, radius: float, turn: int
+    kind: str,
+    p_s: np.ndarray,
+    p_g: np.ndarray,
+    X_OR_k: np.ndarray,
+    X_OR_b: np.ndarray,
+    radius: float,
+    turn: int,
+    virtual: bool = False,
 ) -> Seed | None:
     """One BOSS construction ("sc-s" or "s-cs") turning left or right, or None when its
-    straight segments would have negative length."""
+    straight segments would have negative length.  `virtual`: then return the pose that
+    solves the construction's system anyway when one straight is non-negative, as kind +
+    "-virtual" (None when both are negative or the push directions are parallel)."""
     p_s, p_g = np.asarray(p_s, float), np.asarray(p_g, float)
     if kind == "sc-s":
         theta = p_g[2] - X_OR_b[2]  # P2 straight: the departure heading is the goal's
@@ -120,24 +154,61 @@ def boss_seed(
         raise ValueError(f"unknown BOSS seed kind {kind!r}")
     faces = _rot(theta, X_OR_b[:2] - X_OR_k[:2])
     straights = _solve_straights(p_s, p_g, p_g[:2] - p_s[:2] - D - faces)
-    # a straight of exactly zero (a single-arc push) comes out as +-1e-16: keep it, as zero
-    if straights is None or min(straights) < -STRAIGHT_TOL:
+    if straights is None:
         return None
-    s1, s2 = (max(s, 0.0) for s in straights)
+    # a straight of exactly zero (a single-arc push) comes out as +-1e-16: keep it, as zero
+    real = min(straights) >= -STRAIGHT_TOL
+    if not (real or (virtual and max(straights) >= 0.0)):
+        return None
+    s1, s2 = (max(s, 0.0) for s in straights) if real else straights
+    # unclipped, s1 keeps both halves of the system: the half with the non-negative
+    # straight is exact at this pose (o_pre is the same point seen from P1 or from P2)
     arrive = p_s[:2] + s1 * _u(p_s[2]) + (D if kind == "sc-s" else 0.0)
     centre = arrive - _rot(theta, X_OR_k[:2])
     z = np.array([centre[0], centre[1], float(np.pi - np.mod(np.pi - theta, TWO_PI))])
-    return Seed(kind, z, s1 + radius * angle + s2, (s1, s2), radius * angle, turn)
+    if real:
+        return Seed(kind, z, s1 + radius * angle + s2, (s1, s2), radius * angle, turn)
+    return Seed(kind + VIRTUAL, z, float("nan"), (float(s1), float(s2)), radius * angle, turn)
 
 
-def boss_seeds(p_s, p_g, X_OR_k, X_OR_b, radius: float) -> list[Seed]:
+def _backwards(seed: Seed) -> float:
+    """How far (m) a virtual seed's straights run backwards: the smaller, the nearer the
+    construction is to existing."""
+    return float(-min(seed.straights[0], 0.0) - min(seed.straights[1], 0.0))
+
+
+def clipped_seed(p_s: np.ndarray, X_OR_k: np.ndarray, min_push: float) -> Seed:
+    """``s-cs`` with σ1 clipped to `min_push` (m): P1 the shortest straight from the start
+    pushing pose, the object's orientation unchanged (θ_A = θ_s), P2 whatever it must be."""
+    p_s = np.asarray(p_s, float)
+    theta = p_s[2] - X_OR_k[2]
+    centre = p_s[:2] + min_push * _u(p_s[2]) - _rot(theta, X_OR_k[:2])
+    z = np.array([centre[0], centre[1], float(np.pi - np.mod(np.pi - theta, TWO_PI))])
+    return Seed("s-cs-clipped" + VIRTUAL, z, float("nan"), (float(min_push), float("nan")), 0.0, 0)
+
+
+def boss_seeds(p_s, p_g, X_OR_k, X_OR_b, radius: float, virtual: bool = False, min_push: float = 0.0) -> list[Seed]:
     """The two constructions o_pre,1 ("sc-s") and o_pre,2 ("s-cs"), each with the cheaper of
-    the left and right turns that exists; zero, one or two seeds."""
+    the left and right turns that exists; zero, one or two seeds.  `virtual`: a construction
+    that exists for neither turn gives its virtual seeds instead (a missing "s-cs" also its
+    clipped seed, P1 = `min_push` m, last), both turns, the one whose
+    straights run the shorter distance backwards first (both: on the failing edges of BOSS
+    m=8 #34 it was sometimes the other turn that descended to a verified optimum)."""
     out = []
     for kind in ("sc-s", "s-cs"):
         options = [s for turn in (1, -1) if (s := boss_seed(kind, p_s, p_g, X_OR_k, X_OR_b, radius, turn))]
         if options:
             out.append(min(options, key=lambda s: (s.cost, -s.turn)))
+        elif virtual:
+            options = [
+                s for turn in (1, -1) if (s := boss_seed(kind, p_s, p_g, X_OR_k, X_OR_b, radius, turn, virtual=True))
+            ]
+            options.sort(key=lambda s: (_backwards(s), s.arc, -s.turn))
+            if kind == "s-cs":
+                options.append(clipped_seed(p_s, X_OR_k, min_push))
+            for seed in options:
+                if not any(np.allclose(seed.z, other.z, atol=1e-9) for other in out):
+                    out.append(seed)  # (both turns can give one pose, e.g. when an arc is 0)
     return out
 
 

@@ -52,9 +52,11 @@ PRESETS = [
         **OPTIMISED,
         description="ReloPush-BO: depth-first search, prerelocation optimised with Drake from the object's start pose",
     ),
+    # version 3: drake-boss also seeds a departure face whose BOSS constructions need a
+    # negative straight ("virtual" seeds, docs/methods.md); it finds prerelocations v2 did not
     MethodPreset(
         name="relopush-boss",
-        version=2,
+        version=3,
         sequencer="dfs",
         optimizer="drake-boss",
         **OPTIMISED,

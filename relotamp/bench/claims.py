@@ -32,6 +32,8 @@ from relotamp.planner.state import WorldState
 
 METHOD = "relopush-boss"
 BOSS, B, BO = "drake-boss", "sampled-best", "drake-bo"
+#: the seed-kind suffix of drake-boss's virtual seeds (no construction, no theorem bound)
+VIRTUAL = "-virtual"
 #: two costs closer than this (m) are equal: BOSS "≤ B" means not worse by more than this
 TOL = 1e-3
 QUANTILES = (0.0, 0.1, 0.5, 0.9, 1.0)
@@ -76,9 +78,12 @@ def seed_rows(runs: Any) -> list[dict[str, Any]]:
             excess = seed_cost - optimum
         bound = _num(run.get("theorem_bound"))
         arc, rotation = _num(run.get("seed_arc")), _num(run.get("rotation_lower_bound"))
+        # a virtual seed (a construction with a negative straight) has no theorem bound
+        virtual = str(run.get("seed") or "").endswith(VIRTUAL)
         rows.append(
             {
                 "seed": run.get("seed"),
+                "virtual": virtual,
                 "departure_face": run.get("departure_face"),
                 "status": run.get("status"),
                 "verified": run.get("verified"),
@@ -91,7 +96,7 @@ def seed_rows(runs: Any) -> list[dict[str, Any]]:
                 "seed_arc": arc,
                 "rotation_lower_bound": rotation,
                 # the bound holds when the seed's arc turns the short way (its arc is ρΔ)
-                "theorem_applies": None if arc is None or rotation is None else bool(arc <= rotation + 1e-6),
+                "theorem_applies": None if virtual or arc is None or rotation is None else bool(arc <= rotation + 1e-6),
                 "seed_pose": run.get("seed_pose"),
                 "optimum_pose": run.get("optimum_pose"),
                 "wall_time": _num(run.get("wall_time")),
@@ -114,7 +119,7 @@ def compare(b: dict[str, Any], boss: dict[str, Any], bo: dict[str, Any]) -> dict
 
 #: why BOSS did worse than B (or failed where B succeeded), judged on B's departure face
 CAUSES = {
-    "no-seed": "no BOSS seed on B's departure face (a construction needs a negative straight)",
+    "no-seed": "no BOSS construction on B's departure face (a straight would be negative; its virtual seeds fell short)",
     "not-optimised": "BOSS's seeds on B's face too far from feasible, not optimised",
     "rejected": "BOSS's optima on B's face rejected by the exact check",
     "iteration-limit": "BOSS's best verified point on B's face costlier than B, its descent cut by the iteration cap",
@@ -130,7 +135,7 @@ def diagnose(edge: dict[str, Any]) -> str | None:
     if not b["success"] or (boss["success"] and boss["cost"] <= b["cost"] + TOL):
         return None
     runs = [s for s in edge.get("seeds", []) if s.get("departure_face") == b["departure_face"]]
-    if not runs:
+    if not any(not s.get("virtual") for s in runs):
         return "no-seed"
     ran = [s for s in runs if not str(s.get("status") or "").startswith("not run")]
     if not ran:
@@ -331,7 +336,7 @@ class ClaimsSummary:
     only_b: int
     only_boss: int
     neither: int
-    seeds: int  # BOSS seeds whose optimum the exact check accepted
+    seeds: int  # BOSS seeds (constructions, not virtual) whose optimum the exact check accepted
     above_rotation: int  # ... whose optimum costs at least the rotation's arc ρΔ (Theorem IV.1)
     long_way: int  # ... whose arc turns the long way round (the bound does not apply)
     seeds_short: int  # ... whose arc turns the short way (the theorem's case)
@@ -345,6 +350,7 @@ class ClaimsSummary:
     only_b_causes: dict[str, int]  # CAUSES of B verified, BOSS not
     median_time: dict[str, float]  # wall s per optimiser
     median_cpu: dict[str, float]
+    virtual_seeds: int = 0  # virtual BOSS seeds whose optimum the exact check accepted
 
 
 def _count(causes) -> dict[str, int]:
@@ -364,7 +370,8 @@ def summarise(edges: list[dict[str, Any]], instances: list[dict[str, Any]] | Non
     instances = instances or []
     both = [e for e in edges if e["b"]["success"] and e["boss"]["success"]]
     gaps = np.array([e["rel_gap"] for e in both if e["rel_gap"] is not None], dtype=float)
-    seeds = [s for e in edges for s in e["seeds"] if s.get("verified") and s.get("excess") is not None]
+    verified_seeds = [s for e in edges for s in e["seeds"] if s.get("verified") and s.get("excess") is not None]
+    seeds = [s for s in verified_seeds if not s.get("virtual")]
     short = [s for s in seeds if s.get("theorem_applies")]
     ratios = [s["excess"] / s["theorem_bound"] for s in short if (s.get("theorem_bound") or 0) > 0]
     boss_ok = [e for e in edges if e["boss"]["success"]]
@@ -399,6 +406,7 @@ def summarise(edges: list[dict[str, Any]], instances: list[dict[str, Any]] | Non
         only_b_causes=_count(diagnose(e) for e in edges if e["b"]["success"] and not e["boss"]["success"]),
         median_time={k: _median([e[k]["wall_time"] for e in edges]) for k in ("b", "boss", "bo")},
         median_cpu={k: _median([e[k]["cpu_time"] for e in edges]) for k in ("b", "boss", "bo")},
+        virtual_seeds=sum(bool(s.get("virtual")) for s in verified_seeds),
     )
 
 
@@ -425,6 +433,7 @@ def summary_rows(s: ClaimsSummary) -> list[tuple[str, str]]:
             ("only BOSS verified", str(s.only_boss)),
             ("neither verified", str(s.neither)),
             ("BOSS seeds with a verified optimum", str(s.seeds)),
+            ("virtual seeds with a verified optimum (no bound)", str(s.virtual_seeds)),
             ("  optimum ≥ rotation arc ρΔ (Thm IV.1)", _pct(s.above_rotation, s.seeds)),
             ("  arc the long way round (bound n/a)", str(s.long_way)),
             ("  short way: excess ≤ L(S1)+L(S2)", _pct(s.seeds_within, s.seeds_short)),
