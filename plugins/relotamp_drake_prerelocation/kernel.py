@@ -184,6 +184,26 @@ def pushes(z, p_s, p_g, X_OR_k, X_OR_b, r, turns, use_branch, branch):
 
 
 @njit(cache=True)
+def _drive(X, dX, kap, L, dL, P, JP) -> None:
+    """The pose P (3,) after driving L (m) at curvature kap from pose X, and its Jacobian JP
+    (3, 3) w.r.t. z from X's (dX) and L's (dL, (3,)).  P and JP may be X and dX."""
+    th = X[2]
+    th1 = th + kap * L
+    c0, s0 = math.cos(th), math.sin(th)
+    c1, s1 = math.cos(th1), math.sin(th1)
+    if kap != 0.0:
+        dx, dy = (s1 - s0) / kap, -(c1 - c0) / kap
+    else:
+        dx, dy = L * c0, L * s0
+    for d in range(3):  # column by column, so that JP may be dX
+        dth = dX[2, d]
+        JP[0, d] = dX[0, d] - dy * dth + c1 * dL[d]
+        JP[1, d] = dX[1, d] + dx * dth + s1 * dL[d]
+        JP[2, d] = dth + kap * dL[d]
+    P[0], P[1], P[2] = X[0] + dx, X[1] + dy, th1
+
+
+@njit(cache=True)
 def samples(p_s, B, JB, seg6, dseg6, kappa6, counts):
     """Robot poses (S, 3) sampled along both pushes and their Jacobians (S, 3, 3) w.r.t. z:
     `counts` (6,) samples per segment, each at fractions 1/n, 2/n, ..., 1 of it; P1's
@@ -195,6 +215,7 @@ def samples(p_s, B, JB, seg6, dseg6, kappa6, counts):
     JP = np.empty((S, 3, 3))
     X = np.empty(3)
     dX = np.empty((3, 3))
+    dL = np.empty(3)
     i = 0
     for push in range(2):
         if push == 0:
@@ -212,42 +233,15 @@ def samples(p_s, B, JB, seg6, dseg6, kappa6, counts):
             i += 1
         for k in range(3):
             s = 3 * push + k
-            kap = kappa6[s]
-            th = X[2]
-            c0, s0 = math.cos(th), math.sin(th)
             n = counts[s]
             for m in range(1, n + 1):
                 f = m / n
-                L = f * seg6[s]
-                th1 = th + kap * L
-                c1, s1 = math.cos(th1), math.sin(th1)
-                if kap != 0.0:
-                    dx, dy = (s1 - s0) / kap, -(c1 - c0) / kap
-                else:
-                    dx, dy = L * c0, L * s0
-                P[i, 0], P[i, 1], P[i, 2] = X[0] + dx, X[1] + dy, th1
                 for d in range(3):
-                    dl = f * dseg6[s, d]
-                    dth = dX[2, d]
-                    JP[i, 0, d] = dX[0, d] - dy * dth + c1 * dl
-                    JP[i, 1, d] = dX[1, d] + dx * dth + s1 * dl
-                    JP[i, 2, d] = dth + kap * dl
+                    dL[d] = f * dseg6[s, d]
+                _drive(X, dX, kappa6[s], f * seg6[s], dL, P[i], JP[i])
                 i += 1
             # the segment's end is the next one's start
-            L = seg6[s]
-            th1 = th + kap * L
-            c1, s1 = math.cos(th1), math.sin(th1)
-            if kap != 0.0:
-                dx, dy = (s1 - s0) / kap, -(c1 - c0) / kap
-            else:
-                dx, dy = L * c0, L * s0
-            for d in range(3):
-                dl = dseg6[s, d]
-                dth = dX[2, d]
-                dX[0, d] = dX[0, d] - dy * dth + c1 * dl
-                dX[1, d] = dX[1, d] + dx * dth + s1 * dl
-                dX[2, d] = dth + kap * dl
-            X[0], X[1], X[2] = X[0] + dx, X[1] + dy, th1
+            _drive(X, dX, kappa6[s], seg6[s], dseg6[s], X, dX)
     return P, JP, S1
 
 

@@ -230,17 +230,8 @@ class PrerelocationProgram:
         existence margins of LSR / RSL words, then (when constrained) the room rows of P1
         and P2, the clearance rows of P1 and P2."""
         ix = self._index(words, layout)
-        use_branch = branch is not None
         cost, grad, seg6, dseg6, exist, dexist, g, J, worst = kernel.evaluate(
-            np.asarray(z, dtype=float),
-            self.p_s,
-            self.p_g,
-            self.X_OR_k,
-            self.X_OR_b,
-            float(self.radius),
-            ix.turns,
-            use_branch,
-            np.asarray(branch if use_branch else (0.0, 0.0, 0.0, 0.0), dtype=float),
+            *self._push_arguments(z, ix, branch),
             ix.opposite,
             float(self.min_push),
             EXIST_MARGIN,
@@ -274,8 +265,14 @@ class PrerelocationProgram:
         """Robot poses (S, 3) sampled along both pushes at z (P1's, then P2's from its
         departure pose), their Jacobians (S, 3, 3), and the number of P1 samples."""
         ix = self._index(words, layout)
+        B, JB, seg6, dseg6, _, _ = kernel.pushes(*self._push_arguments(z, ix, branch))
+        P, JP, S1 = kernel.samples(self.p_s, B, JB, seg6, dseg6, ix.kappa6, ix.counts)
+        return P, JP, int(S1)
+
+    def _push_arguments(self, z: np.ndarray, ix: _Index, branch) -> tuple:
+        """The leading arguments of `kernel.pushes` (and `kernel.evaluate`) at z."""
         use_branch = branch is not None
-        B, JB, seg6, dseg6, _, _ = kernel.pushes(
+        return (
             np.asarray(z, dtype=float),
             self.p_s,
             self.p_g,
@@ -286,8 +283,6 @@ class PrerelocationProgram:
             use_branch,
             np.asarray(branch if use_branch else (0.0, 0.0, 0.0, 0.0), dtype=float),
         )
-        P, JP, S1 = kernel.samples(self.p_s, B, JB, seg6, dseg6, ix.kappa6, ix.counts)
-        return P, JP, int(S1)
 
     def violation(self, z: np.ndarray, words: tuple[int, int] | None = None) -> float:
         """Largest constraint violation at z with the shortest CSC words there (0 when
