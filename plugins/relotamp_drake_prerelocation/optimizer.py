@@ -327,7 +327,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
         # these obstacles (the others' rows are below -NEAR there), if the seed is in the box
         near, seed_violation = full.near_and_violation(seed.z, NEAR)
         active = sorted(others[near].tolist())
-        if seed.kind == "start" or not np.array_equal(np.clip(seed.z, self._box[0], self._box[1]), seed.z):
+        if seed.kind == "start" or not _in_box(seed.z, self._box):
             seed_violation = None
         # everything a descent depends on, so that the memo is a pure function
         base = b"".join(
@@ -429,7 +429,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
                 unseeded.append(b)  # neither construction exists (a straight would be negative)
             # a virtual seed outside the room is no pose at all: it is not optimised from its
             # clipped image, as a construction's seed is (measured: hardly ever verified)
-            seeds = [s for s in seeds if not s.virtual or bool(np.all((geo.box[0] <= s.z) & (s.z <= geo.box[1])))]
+            seeds = [s for s in seeds if not s.virtual or _in_box(s.z, geo.box)]
             for seed in seeds:
                 if time.monotonic() >= deadline:
                     timed_out = True
@@ -589,6 +589,11 @@ def _flips(e: Evaluation, bounds: tuple[np.ndarray, np.ndarray], z: np.ndarray, 
     lam = _nnls(np.array(rows).T, e.grad)
     scale = max(1.0, float(np.linalg.norm(e.grad)))
     return [i for n, i in enumerate(active_arcs) if lam[n] > MULTIPLIER_TOL * scale]
+
+
+def _in_box(z: np.ndarray, box: tuple[np.ndarray, np.ndarray]) -> bool:
+    """Is o_pre = z inside the box on (x, y, θ) (the room shrunk by the object)?"""
+    return bool(np.all((box[0] <= z) & (z <= box[1])))
 
 
 def _num(x: float) -> float | None:
