@@ -339,17 +339,10 @@ class PrerelocationProgram:
         ends = np.concatenate([A, np.broadcast_to(self.p_g, B.shape)])
         paths = self.primitive.shortest(starts, ends, self.radius)
         out = paths.length[:n] + paths.length[n:], paths.word[:n], paths.word[n:]
-        if len(self._words) > 4096:
-            self._words.clear()
         if key is not None:
+            if len(self._words) > 4096:
+                self._words.clear()
             self._words[key] = out
-        elif n <= 64:  # a batch of seeds: each will be asked for again on its own
-            for i in range(n):
-                self._words[b"shortest" + Z[i : i + 1].tobytes()] = (
-                    out[0][i : i + 1],
-                    out[1][i : i + 1],
-                    out[2][i : i + 1],
-                )
         return out
 
 
