@@ -29,6 +29,8 @@ WRAP_TOL = 1e-10
 #: |V|^2 - 4 instead of by the square root, whose gradient is infinite at tangency (the
 #: optimiser keeps these words at |V|^2 - 4 >= 1e-4, so feasible points are exact)
 P2_FLOOR = 2.5e-5
+#: (first turn, last turn) of each CSC word code LSL 0, LSR 1, RSL 2, RSR 3 (+1 left)
+CSC_TURN_TABLE = np.array([[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0]])
 
 
 @njit(cache=True)
@@ -427,9 +429,7 @@ def best_csc(A, B, r) -> tuple[int, float]:
     dexB = np.empty(3)
     best, length = 0, np.inf
     for w in range(4):
-        t1 = 1.0 if w < 2 else -1.0
-        t3 = 1.0 if w in (0, 2) else -1.0
-        exist = csc_into(A, B, r, t1, t3, False, 0.0, 0.0, seg, dA, dB, dexA, dexB)
+        exist = csc_into(A, B, r, CSC_TURN_TABLE[w, 0], CSC_TURN_TABLE[w, 1], False, 0.0, 0.0, seg, dA, dB, dexA, dexB)
         total = seg[0] + seg[1] + seg[2] if exist >= 0.0 else np.inf
         if total < length - 1e-12:
             best, length = w, total

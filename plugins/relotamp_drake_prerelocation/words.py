@@ -26,7 +26,7 @@ from relotamp_drake_prerelocation import kernel
 from relotamp_drake_prerelocation.kernel import csc_into
 
 #: (first turn, last turn) of each CSC word code
-CSC_TURNS = {0: (1, 1), 1: (1, -1), 2: (-1, 1), 3: (-1, -1)}
+CSC_TURNS = {w: (int(t1), int(t3)) for w, (t1, t3) in enumerate(kernel.CSC_TURN_TABLE)}
 TURNS_CSC = {v: k for k, v in CSC_TURNS.items()}
 
 
