@@ -60,8 +60,8 @@ def test_presets_plan_with_a_verified_prerelocation(method):
     assert verify_plan(task, result.plan).ok
     kinds = [a.kind for a in result.plan.actions]
     assert kinds == ["transit", "prerelocation", "transit", "push"]
-    # v2: the DFS forward check; relopush-boss v3: virtual BOSS seeds
-    assert result.plan.meta.method == f"{method}-v{3 if method == 'relopush-boss' else 2}"
+    # v2: the DFS forward check; relopush-boss v3: virtual BOSS seeds; bo v3 / boss v4: backjumping
+    assert result.plan.meta.method == f"{method}-v{4 if method == 'relopush-boss' else 3}"
     optimizer = "drake-boss" if method == "relopush-boss" else "drake-bo"
     assert result.plan.meta.components["optimizer"].name == optimizer
     records = result.plan.meta.optimizer_records
@@ -514,23 +514,28 @@ def test_objects_with_candidates_solves_only_route_less_objects_and_keeps_the_or
 
 
 def test_a_prerelocation_witness_that_still_passes_the_exact_check_spares_the_solves(room):
-    from relotamp.planner.search import CandidateQueue, solve_prerelocation, still_free
+    from relotamp.planner.search import CandidateQueue, carried_over, solve_prerelocation
 
     _, ctx = room
     k, g = SOLVABLE[0]
     witness = solve_prerelocation(ctx, ctx.start_state, problem(ctx, k, g))
-    assert witness is not None and still_free(ctx, ctx.start_state, witness)
+    assert witness is not None and carried_over(ctx, ctx.start_state, witness) is not None
     fake = _FixedCosts({(k, g): None})
     ctx.prerelocation, saved = fake, ctx.prerelocation
     try:
         queue = CandidateQueue(ctx, ctx.start_state, [], [(1.0, problem(ctx, k, g))])
-        assert queue.objects_with_candidates({0: witness}) == {0: witness} and fake.asked == []
-        assert queue.objects_with_candidates() == {} and fake.asked == [(k, g)]  # without it: solved, fails
+        found = queue.objects_with_candidates({0: witness})
+        assert list(found) == [0] and fake.asked == []
+        assert found[0].cost == pytest.approx(witness.cost, abs=1e-9)  # rebuilt here: same pushes
+        assert list(queue) == [found[0]]  # and offered as a candidate of this state
+        fake.asked.clear()
+        without = CandidateQueue(ctx, ctx.start_state, [], [(1.0, problem(ctx, k, g))])
+        assert without.objects_with_candidates() == {} and fake.asked == [(k, g)]  # solved, fails
     finally:
         ctx.prerelocation = saved
     # the exact check is redone, not assumed: the same witness moved out of the room fails
     moved = dataclasses.replace(witness.prerelocation, o_pre=np.asarray(witness.prerelocation.o_pre) + [50.0, 0, 0])
-    assert not still_free(ctx, ctx.start_state, dataclasses.replace(witness, prerelocation=moved))
+    assert carried_over(ctx, ctx.start_state, dataclasses.replace(witness, prerelocation=moved)) is None
 
 
 class _Queue(list):

@@ -16,8 +16,10 @@ COMMON = {
 
 #: the Drake-optimised methods add the DFS's forward check (docs/methods.md): their cheap
 #: prerelocations otherwise fill goals early that seal off other objects' goals
-#: (measured on boss-m10..m12); version 2 of both presets
-OPTIMISED = {**COMMON, "options": {**COMMON["options"], "dfs": {"forward_check": True}}}
+#: (measured on boss-m10..m12); version 2 of both presets.  Version 3 of relopush-bo and 4
+#: of relopush-boss add backjumping, and the forward check's witnesses become candidates
+#: (an optimiser restarted among more obstacles may not find them again).
+OPTIMISED = {**COMMON, "options": {**COMMON["options"], "dfs": {"forward_check": True, "backjump": True}}}
 
 PRESETS = [
     MethodPreset(
@@ -46,7 +48,7 @@ PRESETS = [
     ),
     MethodPreset(
         name="relopush-bo",
-        version=2,
+        version=3,
         sequencer="dfs",
         optimizer="drake-bo",
         **OPTIMISED,
@@ -56,7 +58,7 @@ PRESETS = [
     # negative straight ("virtual" seeds, docs/methods.md); it finds prerelocations v2 did not
     MethodPreset(
         name="relopush-boss",
-        version=3,
+        version=4,
         sequencer="dfs",
         optimizer="drake-boss",
         **OPTIMISED,

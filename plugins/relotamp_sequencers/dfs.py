@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 from relotamp.interfaces import Sequencer
+from relotamp.planner.conflicts import sealing_placement
 from relotamp.planner.context import PlanningContext
 from relotamp.planner.ptgraph import PTGraph
-from relotamp.planner.search import CandidateQueue, SearchOutcome, candidates, realize
+from relotamp.planner.search import CandidateQueue, SearchOutcome, Step, candidates, realize
 from relotamp.planner.state import WorldState
 
 
@@ -25,20 +26,41 @@ class DepthFirstSequencer(Sequencer):
     which goals fill first, and cheap prerelocations of objects whose goals seal off
     another object's goal otherwise send the search into a subtree where that object is
     stuck at the bottom and chronological backtracking never returns to the cause.
+
+    `backjump` (off in the paper): at a dead end where objects have no candidate left, find
+    the latest placement on the current path whose removal alone would give one of them a
+    candidate (`relotamp.planner.conflicts`), learn "that object before this one", and jump
+    back to the depth of that placement at once.  The learned orders defer candidates
+    everywhere in the rest of the search (an object is placed late while an object that
+    must precede it is still unarranged), and the placement jumped over is retried after
+    every other candidate of its depth: again nothing is pruned, and as each jump needs a
+    new learned order there are finitely many, so the search stays complete.  Why: the
+    forward check only protects objects that have a candidate; an object walled in at the
+    start (its neighbours must move first) has none to protect, and the placement that
+    seals its goal is often the first one.
     """
 
-    def __init__(self, max_candidates_per_depth: int | None = None, forward_check: bool = False):
+    def __init__(
+        self, max_candidates_per_depth: int | None = None, forward_check: bool = False, backjump: bool = False
+    ):
         if max_candidates_per_depth is not None and max_candidates_per_depth < 1:
             raise ValueError("max_candidates_per_depth must be >= 1 or None")
-        if not isinstance(forward_check, bool):
-            raise ValueError(f"forward_check must be true or false, got {forward_check!r}")
+        for name, value in (("forward_check", forward_check), ("backjump", backjump)):
+            if not isinstance(value, bool):
+                raise ValueError(f"{name} must be true or false, got {value!r}")
         self.max_candidates_per_depth = max_candidates_per_depth
         self.forward_check = forward_check
+        self.backjump = backjump
 
     def run(self, ctx: PlanningContext) -> SearchOutcome:
         self._deepest: WorldState = ctx.start_state
         self._last_reason = ""
         self.deferred = 0  # candidates the forward check put off (for traces)
+        self.jumps = 0  # backjumps taken (for traces)
+        self.before: set[tuple[int, int]] = set()  # learned (a, b): place a before b
+        self._placed: list[int] = []  # the object placed at each depth of the current path
+        self._jump_to: int | None = None  # the depth a backjump is unwinding to
+        self._analysed: set[tuple[int, bytes]] = set()
         actions = self._search(ctx, ctx.start_state, None, None)
         if actions is not None:
             return SearchOutcome(True, actions)
@@ -69,31 +91,85 @@ class DepthFirstSequencer(Sequencer):
             self._last_reason = "no push route or prerelocation for " + ", ".join(
                 ctx.names[i] for i in state.unarranged
             )
-        deferred = []
+            if self.backjump:
+                self._learn(ctx, state)
+            return None
+        deferred: list[tuple[int, Step, CandidateQueue | None, dict | None]] = []
+        postponed = []  # candidates that a learned order puts after an unarranged object
         for cand in cands:
             if ctx.expired():
                 return None
-            step, why = realize(ctx, state, cand)
-            if step is None:
-                self._last_reason = why
+            if self._must_wait(cand.obj, state):
+                postponed.append(cand)
                 continue
-            child = still = None
-            if self.forward_check and step.state.unarranged:
-                child = candidates(ctx, step.state, PTGraph(ctx, step.state))
-                still = child.objects_with_candidates(placeable)
-                if (set(placeable) & set(step.state.unarranged)) - set(still):
-                    self.deferred += 1
-                    deferred.append((step, child, still))
-                    continue
-            rest = self._search(ctx, step.state, child, still)
-            if rest is not None:
-                return step.actions + rest
-            ctx.stats.backtracks += 1
-        for step, child, still in deferred:
+            found = self._realise_and_descend(ctx, state, cand, placeable, deferred)
+            if found is not None or self._jump_to is not None:
+                return found
+        for cand in postponed:
             if ctx.expired():
                 return None
-            rest = self._search(ctx, step.state, child, still)
-            if rest is not None:
-                return step.actions + rest
-            ctx.stats.backtracks += 1
+            found = self._realise_and_descend(ctx, state, cand, placeable, deferred)
+            if found is not None or self._jump_to is not None:
+                return found
+        for obj, step, child, still in deferred:  # grows while it runs: retried backjump targets
+            if ctx.expired():
+                return None
+            found = self._descend(ctx, obj, step, child, still, deferred)
+            if found is not None or self._jump_to is not None:
+                return found
         return None
+
+    def _realise_and_descend(self, ctx, state, cand, placeable, deferred):
+        """Realise `cand` and search on from it (or defer it, by the forward check)."""
+        step, why = realize(ctx, state, cand)
+        if step is None:
+            self._last_reason = why
+            return None
+        child = still = None
+        if self.forward_check and step.state.unarranged:
+            child = candidates(ctx, step.state, PTGraph(ctx, step.state))
+            still = child.objects_with_candidates(placeable)
+            if (set(placeable) & set(step.state.unarranged)) - set(still):
+                self.deferred += 1
+                deferred.append((cand.obj, step, child, still))
+                return None
+        return self._descend(ctx, cand.obj, step, child, still, deferred)
+
+    def _descend(self, ctx, obj: int, step: Step, child, still, deferred):
+        """Search on from a realised step; a backjump aimed at this depth is caught here,
+        and the step is queued to be retried after the rest of this depth's candidates."""
+        depth = len(self._placed)
+        self._placed.append(obj)
+        rest = self._search(ctx, step.state, child, still)
+        self._placed.pop()
+        if rest is not None:
+            return step.actions + rest
+        ctx.stats.backtracks += 1
+        if self._jump_to == depth:
+            self._jump_to = None
+            deferred.append((obj, step, child, still))
+        return None
+
+    def _must_wait(self, obj: int, state: WorldState) -> bool:
+        """Has the search learned that some still unarranged object goes before `obj`?"""
+        return any((a, obj) in self.before for a in state.unarranged)
+
+    def _learn(self, ctx: PlanningContext, state: WorldState) -> None:
+        """At a dead end: for each stranded object, the latest placement that sealed it; learn
+        the orders and jump back to the deepest such placement not already learned."""
+        target = None
+        for obj in state.unarranged:
+            key = (obj, state.key())
+            if key in self._analysed:
+                continue
+            self._analysed.add(key)
+            culprit = sealing_placement(ctx, state, obj, self._placed)
+            if culprit is None or (obj, culprit) in self.before:
+                continue
+            self.before.add((obj, culprit))
+            depth = self._placed.index(culprit)
+            target = depth if target is None else max(target, depth)
+        # a culprit placed by the parent needs no jump: its subtree (this node) is done
+        if target is not None and target < len(self._placed) - 1:
+            self.jumps += 1
+            self._jump_to = target

@@ -7,6 +7,7 @@ exactly at the verifier's spacing, and returns the actions and the next world st
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import time
 from dataclasses import dataclass, field
@@ -65,8 +66,7 @@ def candidates(
     pending: list[tuple[float, PrerelocationProblem]] = []
     for j in state.unarranged:
         # a start face counts only if the robot can drive into its pushing pose (or is there)
-        starts = ctx.pushing_poses(j, state.poses[j])
-        reachable = ctx.approachable(starts, state) | (np.abs(starts - state.robot).max(axis=1) < 1e-9)
+        reachable = reachable_start_faces(ctx, state, j)
         pairs = [(k, g) for k, g in ctx.goal_face_pairs(j) if reachable[k]]
         routed = set()
         routes_by_face = {k: graph.routes_from(j, k) for k in sorted({k for k, _ in pairs})}
@@ -174,17 +174,37 @@ def solve_prerelocation(ctx: PlanningContext, state: WorldState, problem: Prerel
     return Candidate(j, k, l_face, result.cost, prerelocation=result)
 
 
-def still_free(ctx: PlanningContext, state: WorldState, cand: Candidate) -> bool:
-    """Does a prerelocation candidate found in an earlier state pass the exact check in
-    `state` (the object where it was)?  Both pushes free, departure face approachable."""
+def carried_over(ctx: PlanningContext, state: WorldState, cand: Candidate) -> Candidate | None:
+    """A prerelocation candidate found in an earlier state, checked exactly again in `state`
+    and rebuilt there: P1 from where the object is now (clearing may have moved it), both
+    pushes free, the start and departure faces approachable; None when any check fails."""
     pre, j, k, g = cand.prerelocation, cand.obj, cand.start_face, cand.goal_face
+    if not reachable_start_faces(ctx, state, j)[k]:
+        return None
     at = ctx.pushing_poses(j, np.asarray(pre.o_pre, dtype=float))
     b = pre.departure_face
     p1 = arrival_pushes(ctx, state, j, at[k][None], np.array([k]))
     p2 = departure_pushes(ctx, state, j, at[b][None], np.array([b]), np.array([g]))
-    if not (p1.free()[0] and p2.free()[0]):
-        return False
-    return bool(departures_approachable(ctx, state, j, at[b][None])[0])
+    if not (p1.free()[0] and p2.free()[0] and np.isfinite(p1.length[0] + p2.length[0])):
+        return None
+    if not departures_approachable(ctx, state, j, at[b][None])[0]:
+        return None
+    cost = float(p1.length[0] + p2.length[0])
+    rebuilt = dataclasses.replace(
+        pre,
+        p1=(int(p1.word[0]), p1.segments[0]),
+        p2=(int(p2.word[0]), p2.segments[0]),
+        cost=cost,
+        stats={},  # its optimisation was recorded where it ran
+        alternatives=(),
+    )
+    return dataclasses.replace(cand, cost=cost, prerelocation=rebuilt)
+
+
+def reachable_start_faces(ctx: PlanningContext, state: WorldState, j: int) -> np.ndarray:
+    """(K,) can the robot drive into the pushing pose of each face of object j (or is it there)?"""
+    starts = ctx.pushing_poses(j, state.poses[j])
+    return ctx.approachable(starts, state) | (np.abs(starts - state.robot).max(axis=1) < 1e-9)
 
 
 def prerelocation_candidates(ctx: PlanningContext, state: WorldState, j: int, pairs) -> list[Candidate]:
@@ -251,7 +271,7 @@ class CandidateQueue:
 
         `witnesses` (an object's candidate in a state before this one, e.g. the parent's)
         spare most solves: a prerelocation witness of an object without a route counts when
-        its pushes and departure face still pass the exact check here.  Otherwise the
+        it passes the exact check here (`carried_over`), and joins the queue.  Otherwise the
         object's prerelocation problems are solved in the order of their bounds until one
         succeeds; each solved problem takes its place in the queue as in `_fill`, so the
         queue's order is unchanged.  Past the deadline an unsolved object counts, with no
@@ -269,7 +289,12 @@ class CandidateQueue:
         done: set[int] = set()  # ids of the pending entries solved here
         for obj in sorted(pending):
             w = (witnesses or {}).get(obj)
-            if w is not None and w.prerelocation is not None and still_free(ctx, state, w):
+            w = None if w is None or w.prerelocation is None else carried_over(ctx, state, w)
+            if w is not None:
+                # the witness is a candidate here too: an optimiser started afresh among
+                # more obstacles may not find it again (a sampler would).  Kind 1 sorts it
+                # after a fresh solve of equal cost, and keeps heap entries distinct.
+                heapq.heappush(heap, (*_key(w.cost, 1), w.obj, w.start_face, w.goal_face, w))
                 have[obj] = w
                 continue
             for entry in sorted(pending[obj], key=lambda e: e[:-1]):
@@ -323,7 +348,8 @@ class CandidateQueue:
 
 
 def _key(cost: float, kind: int) -> tuple[float, int]:
-    """Heap key: rounded cost as `Candidate.sort_key`, pending bounds (-1) before candidates (0)."""
+    """Heap key: rounded cost as `Candidate.sort_key`, pending bounds (-1) before candidates (0),
+    and those before carried-over witnesses (1)."""
     return (round(float(cost), 9), kind)
 
 
