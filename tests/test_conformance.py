@@ -3,6 +3,7 @@ proof that it fails components that break the contract."""
 
 from __future__ import annotations
 
+import functools
 import subprocess
 import sys
 import textwrap
@@ -43,6 +44,10 @@ OPTIMIZERS = {
     name: registered("optimizer", name) for name in ("sampled-nearest", "sampled-best", "drake-bo", "drake-boss")
 }
 SEQUENCERS = {name: registered("sequencer", name) for name in ("greedy", "dfs", "plrs")}
+# the DFS as the optimised presets configure it
+SEQUENCERS["dfs-checked"] = functools.partial(
+    REGISTRY.get("sequencer", "dfs").create, forward_check=True, backjump=True
+)
 
 
 @parametrize_optimizer_checks(OPTIMIZERS)

@@ -39,7 +39,8 @@ def without(ctx: PlanningContext, state: WorldState, obj: int) -> WorldState:
 def sealing_placement(ctx: PlanningContext, state: WorldState, stranded: int, placed: list[int]) -> int | None:
     """The latest of the `placed` objects (in placement order) whose removal alone gives
     `stranded` a candidate in `state`, or None when no single one does (or the budget ran
-    out).  One small PT-graph, and the stranded object's prerelocations, per object tried."""
+    out).  `stranded` is one that has no candidate in `state` (the caller's dead end).  One
+    small PT-graph, and the stranded object's prerelocations, per object tried."""
     for p in reversed(placed):
         if ctx.expired():
             return None
