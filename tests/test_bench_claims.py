@@ -83,6 +83,8 @@ def test_summary_agrees_with_the_records(cli_run):
     assert median in _row(text, "(BOSS − B)/B")
     only_b = sum(e["b"]["success"] and not e["boss"]["success"] for e in edges)
     assert re.search(rf"only B verified\s*│\s*{only_b}\s", text)
+    mean_b = 1e3 * float(np.mean([e["b"]["cpu_time"] for e in edges]))
+    assert f"B {mean_b:.1f} ms" in _row(text, "mean CPU per edge")
 
 
 def test_from_summarises_an_earlier_file(cli_run, tmp_path):

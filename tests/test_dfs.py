@@ -49,7 +49,7 @@ def _toy_dfs(monkeypatch, n, cands, forward_check=False, backjump=False, blames=
         return culprit
 
     class Stats:
-        dfs_nodes = backtracks = 0
+        dfs_nodes = backtracks = backjumps = 0
 
     class Ctx:
         names = [f"o{i}" for i in range(n)]

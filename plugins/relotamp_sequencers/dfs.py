@@ -172,4 +172,5 @@ class DepthFirstSequencer(Sequencer):
         # a culprit placed by the parent needs no jump: its subtree (this node) is done
         if target is not None and target < len(self._placed) - 1:
             self.jumps += 1
+            ctx.stats.backjumps += 1
             self._jump_to = target

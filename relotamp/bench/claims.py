@@ -351,6 +351,9 @@ class ClaimsSummary:
     median_time: dict[str, float]  # wall s per optimiser
     median_cpu: dict[str, float]
     virtual_seeds: int = 0  # virtual BOSS seeds whose optimum the exact check accepted
+    #: CPU s per edge, the total over the edges: B builds its tables once per object and
+    #: state and answers that object's other problems from them, so its median is a lookup
+    mean_cpu: dict[str, float] = dataclasses.field(default_factory=dict)
 
 
 def _count(causes) -> dict[str, int]:
@@ -407,6 +410,9 @@ def summarise(edges: list[dict[str, Any]], instances: list[dict[str, Any]] | Non
         median_time={k: _median([e[k]["wall_time"] for e in edges]) for k in ("b", "boss", "bo")},
         median_cpu={k: _median([e[k]["cpu_time"] for e in edges]) for k in ("b", "boss", "bo")},
         virtual_seeds=sum(bool(s.get("virtual")) for s in verified_seeds),
+        mean_cpu={
+            k: float(np.mean([e[k]["cpu_time"] for e in edges])) if edges else float("nan") for k in ("b", "boss", "bo")
+        },
     )
 
 
@@ -442,6 +448,10 @@ def summary_rows(s: ClaimsSummary) -> list[tuple[str, str]]:
             (f"BO < BOSS (by more than {TOL * 1e3:g} mm)", _pct(s.bo_better, s.boss_solved)),
             ("only BO verified (not BOSS)", str(s.bo_only)),
             ("median solve time per edge", times),
+            (
+                "mean CPU per edge (amortised)",
+                " · ".join(f"{k.upper()} {1e3 * s.mean_cpu[k]:.1f} ms" for k in ("b", "boss", "bo")),
+            ),
         ]
         + [(f"BOSS > B because: {k}", str(n)) for k, n in s.worse_causes.items()]
         + [(f"only B verified because: {k}", str(n)) for k, n in s.only_b_causes.items()]

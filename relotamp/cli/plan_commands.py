@@ -111,7 +111,7 @@ def summary_table(p, result) -> Table:
         ("obstacle relocations", str(m.n_obstacle_relocations)),
         ("planning time (wall / CPU)", f"{p.meta.wall_time:.2f} s / {p.meta.cpu_time:.2f} s"),
         ("graph builds / edges evaluated / reused", f"{s.graph_builds} / {s.edges_evaluated} / {s.edges_reused}"),
-        ("DFS nodes / backtracks", f"{s.dfs_nodes} / {s.backtracks}"),
+        ("DFS nodes / backtracks / backjumps", f"{s.dfs_nodes} / {s.backtracks} / {s.backjumps}"),
         ("transit queries (failed)", f"{s.transit_queries} ({s.transit_failures})"),
         ("optimiser calls", str(s.optimizer_calls)),
     ]

@@ -71,6 +71,7 @@ class SearchStats(_Model):
     edges_reused: int = 0
     dfs_nodes: int = 0
     backtracks: int = 0
+    backjumps: int = 0  # DFS jumps back past several levels to a culprit (dfs.backjump)
     transit_queries: int = 0
     transit_failures: int = 0
     optimizer_calls: int = 0
