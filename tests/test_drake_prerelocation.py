@@ -536,5 +536,14 @@ def test_a_prerelocation_witness_that_still_passes_the_exact_check_spares_the_so
     # the exact check is redone, not assumed: the same witness moved out of the room fails
     moved = dataclasses.replace(witness.prerelocation, o_pre=np.asarray(witness.prerelocation.o_pre) + [50.0, 0, 0])
     assert carried_over(ctx, ctx.start_state, dataclasses.replace(witness, prerelocation=moved)) is None
-
-
+    # an object that clearing has moved: P1 is re-planned from where it is now, P2 is kept
+    heading = ctx.pushing_poses(0, ctx.start_state.poses[0])[k, 2]
+    back = -0.05 * np.array([np.cos(heading), np.sin(heading), 0.0])  # 5 cm against the push
+    nudged = ctx.start_state.with_object(0, ctx.start_state.poses[0] + back)
+    again = carried_over(ctx, nudged, witness)
+    assert again is not None
+    assert again.prerelocation.p2[0] == witness.prerelocation.p2[0]
+    np.testing.assert_allclose(again.prerelocation.p2[1], witness.prerelocation.p2[1], atol=1e-9)
+    p1_length = float(np.sum(np.abs(again.prerelocation.p1[1])))
+    assert abs(p1_length - float(np.sum(np.abs(witness.prerelocation.p1[1])))) > 0.01
+    assert again.cost == pytest.approx(p1_length + float(np.sum(np.abs(again.prerelocation.p2[1]))), abs=1e-9)
