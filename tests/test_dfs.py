@@ -28,7 +28,8 @@ class _Queue(list):
 def _toy_dfs(monkeypatch, n, cands, forward_check=False, backjump=False, blames=None):
     """Run the DFS on n abstract objects: `cands(done)` gives the candidate list of the state
     where the objects in `done` are at their goals; realising a candidate places its object.
-    `blames(stranded, done)`: the placed object the conflict analysis names (or None)."""
+    `blames(stranded, placed, known)`: the placed object the conflict analysis names (or
+    None), given the placements in order and the culprits already learned for `stranded`."""
     import relotamp_sequencers.dfs as dfs
 
     from relotamp.planner.search import Step
@@ -43,9 +44,10 @@ def _toy_dfs(monkeypatch, n, cands, forward_check=False, backjump=False, blames=
     def realize(ctx, st, cand):
         return Step([f"place {cand.obj}"], state(done_in(st) | {cand.obj})), ""
 
-    def sealing(ctx, st, stranded, placed):
-        culprit = None if blames is None else blames(stranded, done_in(st))
-        assert culprit is None or culprit in placed
+    def sealing(ctx, st, stranded, placed, known=frozenset()):
+        assert set(placed) == done_in(st) - set(np.nonzero(ctx.start_state.arranged)[0])
+        culprit = None if blames is None else blames(stranded, list(placed), known)
+        assert culprit is None or (culprit in placed and culprit not in known)
         return culprit
 
     class Stats:
@@ -116,8 +118,8 @@ def _walled_in(done):
     return _Queue([Candidate(i, 0, 0, 1.0 + i) for i in left], left)
 
 
-def _blames_zero(stranded, done):
-    return 0 if stranded == _W and 0 in done else None
+def _blames_zero(stranded, placed, known):
+    return 0 if stranded == _W and 0 in placed and 0 not in known else None
 
 
 def test_backjump_goes_straight_back_to_the_placement_that_sealed_an_object(monkeypatch):
@@ -149,12 +151,38 @@ def test_backjump_still_searches_the_subtree_it_jumped_out_of(monkeypatch):
         left = table.get(frozenset(done), [])
         return _Queue([Candidate(i, 0, 0, 1.0 + i) for i in left], left)
 
-    def blames(stranded, done):
-        return 0 if 0 in done else None
+    def blames(stranded, placed, known):
+        return 0 if 0 in placed and 0 not in known else None
 
     out, _, seq = _toy_dfs(monkeypatch, 3, cands, backjump=True, blames=blames)
     assert out.success and out.actions == ["place 0", "place 2", "place 1"]
     assert seq.jumps >= 1 and (2, 0) in seq.before
+
+
+def test_backjump_passes_over_a_culprit_already_learned_to_an_earlier_one(monkeypatch):
+    """W (2) is sealed by 0 and by 3.  The first dead end blames 3, placed by its parent (no
+    jump); the next blames 3 again, so the analysis looks further back, finds 0 and jumps to
+    the root, where both 0 and 3 now wait for W."""
+    table = {
+        (): [0, 3, 1],
+        (0,): [3, 1],
+        (0, 1): [3],
+        (1,): [2],
+        (1, 2): [0, 3],
+        (0, 1, 2): [3],
+        (1, 2, 3): [0],
+    }
+
+    def cands(done):
+        left = table.get(tuple(sorted(done)), [])
+        return _Queue([Candidate(obj, 0, 0, 1.0 + rank) for rank, obj in enumerate(left)], left)
+
+    def blames(stranded, placed, known):
+        return next((p for p in reversed(placed) if p in (0, 3) and p not in known), None) if stranded == 2 else None
+
+    out, _, seq = _toy_dfs(monkeypatch, 4, cands, backjump=True, blames=blames)
+    assert out.success and out.actions == ["place 1", "place 2", "place 0", "place 3"]
+    assert seq.before == {(2, 3), (2, 0)} and seq.jumps == 1
 
 
 def test_backjump_without_a_culprit_is_chronological_backtracking(monkeypatch):
@@ -192,6 +220,7 @@ def test_conflict_analysis_names_the_object_parked_in_the_only_corridor(method):
     assert not has_candidate(ctx, a_placed, b)
     assert sealing_placement(ctx, a_placed, b, [a]) == a
     assert sealing_placement(ctx, a_placed, b, []) is None  # an object never placed is no culprit
+    assert sealing_placement(ctx, a_placed, b, [a], known=frozenset({a})) is None  # learned already
 
 
 def test_backjumping_plans_the_room_with_a_verified_plan():

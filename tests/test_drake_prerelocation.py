@@ -60,8 +60,9 @@ def test_presets_plan_with_a_verified_prerelocation(method):
     assert verify_plan(task, result.plan).ok
     kinds = [a.kind for a in result.plan.actions]
     assert kinds == ["transit", "prerelocation", "transit", "push"]
-    # v2: the DFS forward check; relopush-boss v3: virtual BOSS seeds; bo v3 / boss v4: backjumping
-    assert result.plan.meta.method == f"{method}-v{4 if method == 'relopush-boss' else 3}"
+    # v2: the DFS forward check; relopush-boss v3: virtual BOSS seeds; bo v3 / boss v4:
+    # backjumping; bo v4 / boss v5: the analysis passes over culprits already learned
+    assert result.plan.meta.method == f"{method}-v{5 if method == 'relopush-boss' else 4}"
     optimizer = "drake-boss" if method == "relopush-boss" else "drake-bo"
     assert result.plan.meta.components["optimizer"].name == optimizer
     records = result.plan.meta.optimizer_records

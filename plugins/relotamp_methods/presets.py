@@ -18,7 +18,8 @@ COMMON = {
 #: prerelocations otherwise fill goals early that seal off other objects' goals
 #: (measured on boss-m10..m12); version 2 of both presets.  Version 3 of relopush-bo and 4
 #: of relopush-boss add backjumping, and the forward check's witnesses become candidates
-#: (an optimiser restarted among more obstacles may not find them again).
+#: (an optimiser restarted among more obstacles may not find them again); in versions 4 and
+#: 5 the conflict analysis passes over culprits already learned to find an earlier one.
 OPTIMISED = {**COMMON, "options": {**COMMON["options"], "dfs": {"forward_check": True, "backjump": True}}}
 
 PRESETS = [
@@ -48,7 +49,7 @@ PRESETS = [
     ),
     MethodPreset(
         name="relopush-bo",
-        version=3,
+        version=4,
         sequencer="dfs",
         optimizer="drake-bo",
         **OPTIMISED,
@@ -58,7 +59,7 @@ PRESETS = [
     # negative straight ("virtual" seeds, docs/methods.md); it finds prerelocations v2 did not
     MethodPreset(
         name="relopush-boss",
-        version=4,
+        version=5,
         sequencer="dfs",
         optimizer="drake-boss",
         **OPTIMISED,

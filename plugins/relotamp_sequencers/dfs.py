@@ -163,8 +163,9 @@ class DepthFirstSequencer(Sequencer):
             if key in self._analysed:
                 continue
             self._analysed.add(key)
-            culprit = sealing_placement(ctx, state, obj, self._placed)
-            if culprit is None or (obj, culprit) in self.before:
+            known = frozenset(b for a, b in self.before if a == obj)
+            culprit = sealing_placement(ctx, state, obj, self._placed, known)
+            if culprit is None:
                 continue
             self.before.add((obj, culprit))
             depth = self._placed.index(culprit)

@@ -36,12 +36,18 @@ def without(ctx: PlanningContext, state: WorldState, obj: int) -> WorldState:
     return state.with_object(obj, away, arranged=True)
 
 
-def sealing_placement(ctx: PlanningContext, state: WorldState, stranded: int, placed: list[int]) -> int | None:
+def sealing_placement(
+    ctx: PlanningContext, state: WorldState, stranded: int, placed: list[int], known: frozenset[int] = frozenset()
+) -> int | None:
     """The latest of the `placed` objects (in placement order) whose removal alone gives
     `stranded` a candidate in `state`, or None when no single one does (or the budget ran
-    out).  `stranded` is one that has no candidate in `state` (the caller's dead end).  One
-    small PT-graph, and the stranded object's prerelocations, per object tried."""
+    out).  `stranded` is one that has no candidate in `state` (the caller's dead end);
+    placements in `known` (culprits the caller has already learned) are passed over, so that
+    an earlier one is found.  One small PT-graph, and the stranded object's prerelocations,
+    per object tried."""
     for p in reversed(placed):
+        if p in known:
+            continue
         if ctx.expired():
             return None
         if has_candidate(ctx, without(ctx, state, p), stranded):
