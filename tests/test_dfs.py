@@ -132,7 +132,7 @@ def test_backjump_goes_straight_back_to_the_placement_that_sealed_an_object(monk
     # backtracking retries every order of the fillers under 0 before it undoes 0
     assert plain_stats.backtracks >= 24  # at least the 4! orders of the four fillers
     # one dead end, one jump to the root, and "W before 0" keeps 0 back from then on
-    assert seq.jumps == 1 and seq.before == {(_W, 0)}
+    assert jumped_stats.backjumps == 1 and seq.before == {(_W, 0)}
     assert jumped.actions == [f"place {i}" for i in (1, 2, 3, 4, _W, 0)]
     assert jumped_stats.dfs_nodes <= _N + 5 < plain_stats.dfs_nodes
 
@@ -154,9 +154,9 @@ def test_backjump_still_searches_the_subtree_it_jumped_out_of(monkeypatch):
     def blames(stranded, placed, known):
         return 0 if 0 in placed and 0 not in known else None
 
-    out, _, seq = _toy_dfs(monkeypatch, 3, cands, backjump=True, blames=blames)
+    out, stats, seq = _toy_dfs(monkeypatch, 3, cands, backjump=True, blames=blames)
     assert out.success and out.actions == ["place 0", "place 2", "place 1"]
-    assert seq.jumps >= 1 and (2, 0) in seq.before
+    assert stats.backjumps >= 1 and (2, 0) in seq.before
 
 
 def test_backjump_passes_over_a_culprit_already_learned_to_an_earlier_one(monkeypatch):
@@ -180,15 +180,15 @@ def test_backjump_passes_over_a_culprit_already_learned_to_an_earlier_one(monkey
     def blames(stranded, placed, known):
         return next((p for p in reversed(placed) if p in (0, 3) and p not in known), None) if stranded == 2 else None
 
-    out, _, seq = _toy_dfs(monkeypatch, 4, cands, backjump=True, blames=blames)
+    out, stats, seq = _toy_dfs(monkeypatch, 4, cands, backjump=True, blames=blames)
     assert out.success and out.actions == ["place 1", "place 2", "place 0", "place 3"]
-    assert seq.before == {(2, 3), (2, 0)} and seq.jumps == 1
+    assert seq.before == {(2, 3), (2, 0)} and stats.backjumps == 1
 
 
 def test_backjump_without_a_culprit_is_chronological_backtracking(monkeypatch):
     plain, plain_stats, _ = _toy_dfs(monkeypatch, _N, _walled_in, forward_check=True)
     blind, blind_stats, seq = _toy_dfs(monkeypatch, _N, _walled_in, forward_check=True, backjump=True)
-    assert seq.jumps == 0 and seq.before == set()
+    assert blind_stats.backjumps == 0 and seq.before == set()
     assert blind.actions == plain.actions and blind_stats.backtracks == plain_stats.backtracks
 
 

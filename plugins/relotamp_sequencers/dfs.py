@@ -56,7 +56,6 @@ class DepthFirstSequencer(Sequencer):
         self._deepest: WorldState = ctx.start_state
         self._last_reason = ""
         self.deferred = 0  # candidates the forward check put off (for traces)
-        self.jumps = 0  # backjumps taken (for traces)
         self.before: set[tuple[int, int]] = set()  # learned (a, b): place a before b
         self._placed: list[int] = []  # the object placed at each depth of the current path
         self._jump_to: int | None = None  # the depth a backjump is unwinding to
@@ -95,17 +94,7 @@ class DepthFirstSequencer(Sequencer):
                 self._learn(ctx, state)
             return None
         deferred: list[tuple[int, Step, CandidateQueue | None, dict | None]] = []
-        postponed = []  # candidates that a learned order puts after an unarranged object
-        for cand in cands:
-            if ctx.expired():
-                return None
-            if self._must_wait(cand.obj, state):
-                postponed.append(cand)
-                continue
-            found = self._realise_and_descend(ctx, state, cand, placeable, deferred)
-            if found is not None or self._jump_to is not None:
-                return found
-        for cand in postponed:
+        for cand in self._in_learned_order(cands, state):
             if ctx.expired():
                 return None
             found = self._realise_and_descend(ctx, state, cand, placeable, deferred)
@@ -150,9 +139,16 @@ class DepthFirstSequencer(Sequencer):
             deferred.append((obj, step, child, still))
         return None
 
-    def _must_wait(self, obj: int, state: WorldState) -> bool:
-        """Has the search learned that some still unarranged object goes before `obj`?"""
-        return any((a, obj) in self.before for a in state.unarranged)
+    def _in_learned_order(self, cands: CandidateQueue, state: WorldState):
+        """`cands` in their order, but those whose object a learned order puts after a still
+        unarranged object last (orders learned while this runs count too)."""
+        waiting = []
+        for cand in cands:
+            if any((a, cand.obj) in self.before for a in state.unarranged):
+                waiting.append(cand)
+            else:
+                yield cand
+        yield from waiting
 
     def _learn(self, ctx: PlanningContext, state: WorldState) -> None:
         """At a dead end: for each stranded object, the latest placement that sealed it; learn
@@ -172,6 +168,5 @@ class DepthFirstSequencer(Sequencer):
             target = depth if target is None else max(target, depth)
         # a culprit placed by the parent needs no jump: its subtree (this node) is done
         if target is not None and target < len(self._placed) - 1:
-            self.jumps += 1
             ctx.stats.backjumps += 1
             self._jump_to = target

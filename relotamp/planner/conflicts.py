@@ -4,7 +4,7 @@ to its goal.
 A depth-first search over push orders fails deep in a subtree when an object has no
 candidate left (no push route and no prerelocation), and the placement that sealed its goal
 is often many levels up.  Chronological backtracking retries every choice in between
-first.  `sealing_placements` names the culprit, so that a sequencer can go back to it
+first.  `sealing_placement` names the culprit, so that a sequencer can go back to it
 directly (conflict-directed backjumping) and try its alternatives first.
 """
 
@@ -31,7 +31,7 @@ def has_candidate(ctx: PlanningContext, state: WorldState, obj: int) -> bool:
 
 def without(ctx: PlanningContext, state: WorldState, obj: int) -> WorldState:
     """`state` with `obj` taken out of the room (arranged, so no one plans for it)."""
-    xmin, ymin, xmax, ymax = ctx.bounds
+    _, _, xmax, ymax = ctx.bounds
     away = np.array([xmax + _AWAY + 10.0 * obj, ymax + _AWAY, 0.0])
     return state.with_object(obj, away, arranged=True)
 
