@@ -300,11 +300,18 @@ class PrerelocationProgram:
         """`obstacles_near(z, distance)` and `violation(z)` from one evaluation.  With
         distance >= 0 the violation is also that of any program whose obstacles include the
         near ones (the others' rows are below -distance <= 0 at z)."""
+        near, violation, _ = self.near_and_violations(z, distance)
+        return near, violation
+
+    def near_and_violations(self, z: np.ndarray, distance: float) -> tuple[np.ndarray, float, float]:
+        """`near_and_violation` and the violation of the rows that are not clearance rows
+        (words and room: what no obstacle changes), from one evaluation."""
         o = len(self.obstacles)
         words = self.best_words(z)
         e = self.evaluate(z, words, None, self.layout(z, words))
         near = (e.worst[-2 * o :].reshape(2, o) > -distance).any(axis=0) if o else np.zeros(0, dtype=bool)
-        return near, max(0.0, float(e.worst.max()))
+        fixed = e.worst[: len(e.worst) - 2 * o]
+        return near, max(0.0, float(e.worst.max())), max(0.0, float(fixed.max()) if fixed.size else 0.0)
 
     def obstacles_hit(self, z: np.ndarray) -> np.ndarray:
         """(o,) which obstacles the surrogate discs along the pushes at z overlap."""

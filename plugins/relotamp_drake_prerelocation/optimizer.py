@@ -40,7 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from relotamp.interfaces import PrerelocationOptimizer, PrerelocationProblem, PrerelocationResult
+from relotamp.interfaces import FailureReach, PrerelocationOptimizer, PrerelocationProblem, PrerelocationResult
 from relotamp.planner.context import PlanningContext
 from relotamp.planner.prerelocation_checks import arrival_pushes, departure_pushes, departures_approachable
 from relotamp.planner.state import WorldState
@@ -64,6 +64,9 @@ NEAR = 0.3
 #: a solve that ends this far (m) from feasible ends the descent
 HOPELESS = 0.05
 TIMED_OUT = "the time budget ran out"
+#: added to a failure's reach (m): the smooth maximum of the near test overestimates a
+#: distance by at most log(samples) / KS_SHARPNESS (< 0.06 m), and rounding
+REACH_SLACK = 0.1
 #: a constraint within this of its bound is active (m, m^2)
 ACTIVE_TOL = 1e-5
 #: a multiplier above this (relative to |grad f|) asks for the arc to turn the other way
@@ -319,13 +322,15 @@ class DrakePrerelocation(PrerelocationOptimizer):
     def _optimise(self, program_module, geo: _Geometry, program: PrerelocationProgram, seed: Seed):
         """Descents from `seed`, adding the objects the result's pushes overlap (by the
         surrogate discs) as clearance constraints.  Returns the last descent, the number
-        of obstacles in its constraints and whether every descent came from the memo."""
+        of obstacles in its constraints, whether every descent came from the memo, and the
+        points whose pushes were tested against every object (which objects are near the
+        seed, which a result hits): only objects near those pushes shape the descents."""
         full = program.with_obstacles(geo.obstacles[geo.others], geo.obstacle_radii[geo.others])
         others = np.asarray(geo.others, dtype=int)
         # start with the objects near the seed's pushes; add the ones a result overlaps.
         # The same evaluation gives the seed's violation for every program with at least
         # these obstacles (the others' rows are below -NEAR there), if the seed is in the box
-        near, seed_violation = full.near_and_violation(seed.z, NEAR)
+        near, seed_violation, walls_violation = full.near_and_violations(seed.z, NEAR)
         active = sorted(others[near].tolist())
         if seed.kind == "start" or not _in_box(seed.z, self._box):
             seed_violation = None
@@ -349,7 +354,13 @@ class DrakePrerelocation(PrerelocationOptimizer):
         )
         cached = True
         descent = None
-        for _ in range(self.constraint_rounds):
+        # the points whose pushes were tested against every object (for the reach); a seed
+        # that the room alone puts too far from feasible is never run, whatever the objects
+        if seed.kind != "start" and seed_violation is None:
+            walls_violation = program.violation(np.clip(seed.z, *self._box))  # judged where it is clipped to
+        walls_only = seed.kind != "start" and walls_violation > self.max_seed_violation
+        probed = []  # (point, distance): objects within `distance` of its surrogate discs count
+        for round_ in range(self.constraint_rounds):
             prog = program.with_obstacles(geo.obstacles[active], geo.obstacle_radii[active])
             key = base + prog.obstacles.round(9).tobytes() + prog.obstacle_radii.round(9).tobytes()
             descent = self._memo.get(key)
@@ -361,14 +372,19 @@ class DrakePrerelocation(PrerelocationOptimizer):
                     if len(self._memo) >= self.memo_size:
                         self._memo.clear()
                     self._memo[key] = descent
+            if round_ == 0 and not walls_only:
+                # a seed that ran depends on the objects near it; one that did not, only on
+                # those that overlap it (only they can lift its violation over the limit)
+                probed.append((seed.z, 0.0 if descent.status.startswith("not run") else NEAR))
             if descent.violation > HOPELESS:
                 break  # not even the room constraints hold: more obstacles will not help
+            probed.append((descent.z, 0.0))  # its hit test: objects that overlap it
             hit = full.obstacles_hit(descent.z)
             new = sorted(set(others[hit].tolist()) - set(active))
             if not new:
                 break
             active = sorted(active + new)
-        return descent, len(active), cached
+        return descent, len(active), cached, probed
 
     # --- the optimiser ------------------------------------------------------------------------
     def solve(
@@ -395,6 +411,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
         cands: list[tuple[np.ndarray, int, int]] = []  # (o_pre, face b, run index or -1 for a seed)
         timed_out = False
         unseeded: list[int] = []
+        probed: list[tuple[PrerelocationProgram, np.ndarray, float]] = []
         for b in faces:
             prog = PrerelocationProgram(
                 ctx.primitive,
@@ -435,7 +452,8 @@ class DrakePrerelocation(PrerelocationOptimizer):
                     timed_out = True
                     break
                 t1, c1 = time.monotonic(), time.process_time()
-                descent, n_obstacles, cached = self._optimise(program, geo, prog, seed)
+                descent, n_obstacles, cached, tested = self._optimise(program, geo, prog, seed)
+                probed += [(prog, z, distance) for z, distance in tested]
                 seed_cost = float(prog.shortest(seed.z[None])[0][0])
                 record = {
                     "departure_face": b,
@@ -471,7 +489,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
                 cands.append((seed.z, b, -1))
             if timed_out:
                 break
-        results = self._verified(ctx, state, problem, cands, runs)
+        results, blockers, approached = self._verified(ctx, state, problem, cands, runs)
         stats = {
             "optimizer": self.name,
             "solver": self.solver,
@@ -492,16 +510,21 @@ class DrakePrerelocation(PrerelocationOptimizer):
                 reason = (
                     "no optimised prerelocation passes the exact check (both pushes free, departure face reachable)"
                 )
-            return PrerelocationResult(False, reason=reason, stats={**stats, "status": reason})
+            cut = timed_out or any(r["status"] == TIMED_OUT for r in runs)
+            reach = None if cut else self._reach(ctx, problem.obj, probed, cands, blockers, approached)
+            return PrerelocationResult(False, reason=reason, stats={**stats, "status": reason}, reach=reach)
         results = [
             PrerelocationResult(True, r.o_pre, r.departure_face, r.p1, r.p2, r.cost, stats=stats) for r in results
         ]
         return PrerelocationResult.ranked(results[: self.max_alternatives], stats)
 
-    def _verified(self, ctx, state, problem, cands, runs) -> list[PrerelocationResult]:
-        """The candidates the exact check accepts, cheapest first, without duplicates."""
+    def _verified(self, ctx, state, problem, cands, runs) -> tuple[list[PrerelocationResult], list, np.ndarray]:
+        """The candidates the exact check accepts, cheapest first, without duplicates; and
+        for the failure's reach, the objects that blocked the pushes of each candidate
+        rejected by them (one that leaves the room fails whatever the objects), and which
+        candidates had their departure's approach tested (both pushes free)."""
         if not cands:
-            return []
+            return [], [], np.zeros(0, dtype=bool)
         j, k, g = problem.obj, problem.start_face, problem.goal_face
         Z = np.array([c[0] for c in cands], dtype=float)
         Z[:, 2] = np.pi - np.mod(np.pi - Z[:, 2], 2 * np.pi)
@@ -512,6 +535,10 @@ class DrakePrerelocation(PrerelocationOptimizer):
         p1 = arrival_pushes(ctx, state, j, at[:, k], np.full(len(Z), k))
         p2 = departure_pushes(ctx, state, j, depart, faces, np.full(len(Z), g))
         ok = p1.free() & p2.free() & (p1.length > 1e-9)
+        swept = p1.inside & p2.inside & (p1.length > 1e-9)
+        hits = p1.blocked | p2.blocked
+        blockers = [tuple(np.nonzero(hits[i])[0].tolist()) for i in np.nonzero(swept & hits.any(axis=1))[0]]
+        approached = ok.copy()
         if ok.any():
             ok[ok] &= departures_approachable(ctx, state, j, depart[ok])
         for i, (_, _, run) in enumerate(cands):
@@ -538,13 +565,40 @@ class DrakePrerelocation(PrerelocationOptimizer):
                     cost=float(p1.length[i] + p2.length[i]),
                 )
             )
-        return out
+        return out, blockers, approached
+
+    def _reach(self, ctx: PlanningContext, j: int, probed, cands, blockers, approached) -> FailureReach:
+        """What other objects could have decided a failed solve of object j (`FailureReach`).
+        The descents see only the objects near the surrogate's samples of the pushes at the
+        points tested against every object (a seed that ran: within NEAR; one that did not,
+        and each descent's end: overlapping), so discs round those samples, of the bodies'
+        reach from the rear axle plus that distance and the smooth maximum's slack.  A
+        candidate the exact check rejected stays rejected while one of its blockers stays
+        (more objects only block more), and one whose approach test failed while nothing
+        moves behind its departure pose."""
+        rows = []
+        for prog, z, distance in probed:
+            z = np.asarray(z, dtype=float)
+            words = prog.best_words(z)
+            poses, _, _ = prog.sample_poses(z, words, None, prog.layout(z, words))
+            r = max(_body_reach(prog.body1), _body_reach(prog.body2)) + distance + REACH_SLACK
+            rows.append(np.column_stack([poses[:, :2], np.full(len(poses), r)]))
+        tested = np.nonzero(approached)[0]
+        if tested.size:
+            Z = np.array([cands[i][0] for i in tested], dtype=float)
+            faces = np.array([cands[i][1] for i in tested])
+            depart = ctx.pushing_poses(j, Z)[np.arange(len(Z)), faces]
+            radius = ctx.APPROACH_LENGTH + float(np.hypot(*ctx.robot_vertices.T).max()) + REACH_SLACK
+            rows.append(np.column_stack([depart[:, :2], np.full(len(depart), radius)]))
+        discs = np.concatenate(rows) if rows else np.zeros((0, 3))
+        return FailureReach(discs, tuple(blockers))
 
     def _fail(self, reason: str, t0: float) -> PrerelocationResult:
         return PrerelocationResult(
             False,
             reason=reason,
             stats={"optimizer": self.name, "solver": self.solver, "status": reason, "wall_time": time.monotonic() - t0},
+            reach=FailureReach(np.zeros((0, 3))),  # these reasons do not depend on other objects
         )
 
 
@@ -589,6 +643,11 @@ def _flips(e: Evaluation, bounds: tuple[np.ndarray, np.ndarray], z: np.ndarray, 
     lam = _nnls(np.array(rows).T, e.grad)
     scale = max(1.0, float(np.linalg.norm(e.grad)))
     return [i for n, i in enumerate(active_arcs) if lam[n] > MULTIPLIER_TOL * scale]
+
+
+def _body_reach(body: Body) -> float:
+    """Farthest point of a body's footprint points and discs from the rear axle (m)."""
+    return float(max(np.hypot(*body.points.T).max(), (np.hypot(*body.discs.T) + body.radii).max()))
 
 
 def _in_box(z: np.ndarray, box: tuple[np.ndarray, np.ndarray]) -> bool:

@@ -20,7 +20,16 @@ COMMON = {
 #: of relopush-boss add backjumping, and the forward check's witnesses become candidates
 #: (an optimiser restarted among more obstacles may not find them again); in versions 4 and
 #: 5 the conflict analysis passes over culprits already learned to find an earlier one.
-OPTIMISED = {**COMMON, "options": {**COMMON["options"], "dfs": {"forward_check": True, "backjump": True}}}
+#: Versions 5 and 6 screen prerelocation problems that cannot succeed (the goal pushing pose
+#: blocked; failures remembered while nothing moves within their reach): same plans, fewer
+#: optimiser calls.
+OPTIMISED = {
+    **COMMON,
+    "options": {
+        **COMMON["options"],
+        "dfs": {"forward_check": True, "backjump": True, "prerelocation_screens": True},
+    },
+}
 
 PRESETS = [
     MethodPreset(
@@ -49,7 +58,7 @@ PRESETS = [
     ),
     MethodPreset(
         name="relopush-bo",
-        version=4,
+        version=5,
         sequencer="dfs",
         optimizer="drake-bo",
         **OPTIMISED,
@@ -59,7 +68,7 @@ PRESETS = [
     # negative straight ("virtual" seeds, docs/methods.md); it finds prerelocations v2 did not
     MethodPreset(
         name="relopush-boss",
-        version=5,
+        version=6,
         sequencer="dfs",
         optimizer="drake-boss",
         **OPTIMISED,

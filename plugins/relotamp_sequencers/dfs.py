@@ -5,6 +5,7 @@ from __future__ import annotations
 from relotamp.interfaces import Sequencer
 from relotamp.planner.conflicts import sealing_placement
 from relotamp.planner.context import PlanningContext
+from relotamp.planner.prerelocation_screens import PrerelocationScreens
 from relotamp.planner.ptgraph import PTGraph
 from relotamp.planner.search import CandidateQueue, SearchOutcome, Step, candidates, realize
 from relotamp.planner.state import WorldState
@@ -38,21 +39,38 @@ class DepthFirstSequencer(Sequencer):
     forward check only protects objects that have a candidate; an object walled in at the
     start (its neighbours must move first) has none to protect, and the placement that
     seals its goal is often the first one.
+
+    `prerelocation_screens` (off in the paper): prerelocation problems that cannot succeed
+    are not optimised (`relotamp.planner.prerelocation_screens`: the goal pushing pose
+    blocked, a failure remembered while nothing moved within its reach).  Both screens skip
+    only problems the optimiser would fail, so the search and its plan are unchanged; why:
+    the forward check and the candidate queue ask the same problems at every depth, and in
+    dense rooms most of them fail.
     """
 
     def __init__(
-        self, max_candidates_per_depth: int | None = None, forward_check: bool = False, backjump: bool = False
+        self,
+        max_candidates_per_depth: int | None = None,
+        forward_check: bool = False,
+        backjump: bool = False,
+        prerelocation_screens: bool = False,
     ):
         if max_candidates_per_depth is not None and max_candidates_per_depth < 1:
             raise ValueError("max_candidates_per_depth must be >= 1 or None")
-        for name, value in (("forward_check", forward_check), ("backjump", backjump)):
+        for name, value in (
+            ("forward_check", forward_check),
+            ("backjump", backjump),
+            ("prerelocation_screens", prerelocation_screens),
+        ):
             if not isinstance(value, bool):
                 raise ValueError(f"{name} must be true or false, got {value!r}")
         self.max_candidates_per_depth = max_candidates_per_depth
         self.forward_check = forward_check
         self.backjump = backjump
+        self.prerelocation_screens = prerelocation_screens
 
     def run(self, ctx: PlanningContext) -> SearchOutcome:
+        ctx.prerelocation_screens = PrerelocationScreens() if self.prerelocation_screens else None
         self._deepest: WorldState = ctx.start_state
         self._last_reason = ""
         self.deferred = 0  # candidates the forward check put off (for traces)

@@ -5,6 +5,7 @@ from relotamp.interfaces.clearing import ClearingResult, ObstacleClearing
 from relotamp.interfaces.executor import Executor
 from relotamp.interfaces.motion_primitive import MotionPrimitive, PathBatch
 from relotamp.interfaces.prerelocation import (
+    FailureReach,
     PrerelocationOptimizer,
     PrerelocationProblem,
     PrerelocationResult,
@@ -40,6 +41,7 @@ __all__ = [
     "PathBatch",
     "PathPiece",
     "PrerelocationOptimizer",
+    "FailureReach",
     "PrerelocationProblem",
     "PrerelocationResult",
     "RunSpec",

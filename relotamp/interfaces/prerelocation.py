@@ -29,6 +29,18 @@ class PrerelocationProblem:
 
 
 @dataclass(frozen=True)
+class FailureReach:
+    """An optimiser's promise about one failed problem: it fails again, by the same
+    computation, while every object that moves stays outside `discs` (n, 3) rows (x, y, r)
+    at its old and its new pose, and each of `blocker_sets` keeps one object where it was
+    (a candidate rejected because those objects blocked its pushes stays rejected while one
+    of them stays).  Used to skip repeated failures (`relotamp.planner.prerelocation_screens`)."""
+
+    discs: np.ndarray
+    blocker_sets: tuple[tuple[int, ...], ...] = ()
+
+
+@dataclass(frozen=True)
 class PrerelocationResult:
     """A verified prerelocation, or a failure with its reason.
 
@@ -49,6 +61,9 @@ class PrerelocationResult:
     stats: dict[str, Any] = field(default_factory=dict)
     #: next-best prerelocations, tried in order when the robot cannot change faces at this one
     alternatives: tuple[PrerelocationResult, ...] = ()
+    #: on a failure, optionally: what other objects could have decided it (`FailureReach`);
+    #: None: no promise (never for an answer cut short by the deadline)
+    reach: FailureReach | None = None
 
     @classmethod
     def ranked(cls, results: list[PrerelocationResult], stats: dict[str, Any]) -> PrerelocationResult:

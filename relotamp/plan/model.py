@@ -75,6 +75,8 @@ class SearchStats(_Model):
     transit_queries: int = 0
     transit_failures: int = 0
     optimizer_calls: int = 0
+    prerelocations_screened: int = 0  # problems skipped: goal pushing pose blocked (dfs.prerelocation_screens)
+    prerelocation_memo_hits: int = 0  # problems answered by a remembered failure (dfs.prerelocation_screens)
     graph_time: float = 0.0
     transit_time: float = 0.0
     optimizer_time: float = 0.0

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from pydantic import ConfigDict
@@ -19,6 +19,9 @@ from relotamp.interfaces import MotionPrimitive, PathPiece, TransitPlanner, Tran
 from relotamp.plan.model import SearchStats
 from relotamp.planner.state import WorldState
 from relotamp.task.model import Task
+
+if TYPE_CHECKING:
+    from relotamp.planner.prerelocation_screens import PrerelocationScreens
 
 #: sample spacing of the final checks; equal to the verifier's so both see the same poses
 CHECK_SPACING = 0.01
@@ -46,6 +49,9 @@ class PlanningContext:
     margin: float = 0.0
     stats: Stats = field(default_factory=Stats)
     optimizer_records: list[dict[str, Any]] = field(default_factory=list)
+    #: the prerelocation screens of this run, when the sequencer turns them on (None: every
+    #: prerelocation problem goes to the optimiser)
+    prerelocation_screens: PrerelocationScreens | None = None
 
     def __post_init__(self) -> None:
         t = self.task

@@ -161,7 +161,12 @@ BOUND_HEADINGS = 720
 
 
 def solve_prerelocation(ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem) -> Candidate | None:
-    """Ask the optimiser for one problem, record its statistics; the candidate or None."""
+    """Ask the optimiser for one problem, record its statistics; the candidate or None.
+    With `ctx.prerelocation_screens` (a sequencer's option), problems a screen knows to
+    fail are not solved, and failures that report their reach are remembered."""
+    screens = ctx.prerelocation_screens
+    if screens is not None and screens.known_failure(ctx, state, problem) is not None:
+        return None
     t0 = time.monotonic()
     result = ctx.prerelocation.solve(ctx, state, problem, ctx.deadline)
     ctx.stats.optimizer_calls += 1
@@ -170,6 +175,8 @@ def solve_prerelocation(ctx: PlanningContext, state: WorldState, problem: Prerel
     if result.stats:
         ctx.optimizer_records.append({"object": ctx.names[j], "start_face": k, "goal_face": l_face, **result.stats})
     if not result.success:
+        if screens is not None and result.reach is not None:
+            screens.memo.store(state, problem, result.reach, result.reason)
         return None
     return Candidate(j, k, l_face, result.cost, prerelocation=result)
 
