@@ -218,6 +218,11 @@ def _comparable(record: dict) -> dict:
     drop = {"planning_time", "cpu_time", "wall_time", "started", "finished", "runner", "machine"}
     out = {k: v for k, v in record.items() if k not in drop}
     out["search"] = {k: v for k, v in (record["search"] or {}).items() if not k.endswith("_time")}
+    for key in ("phases", "optimizers"):  # per phase and per optimiser: the counts, not the times
+        if key in out["search"]:
+            out["search"][key] = {
+                n: {f: v for f, v in d.items() if "_time" not in f} for n, d in out["search"][key].items()
+            }
     out["optimizer"] = {k: v for k, v in (record["optimizer"] or {}).items() if not k.endswith("_ms")}
     return out
 

@@ -9,6 +9,7 @@ from conftest import DATA
 
 from relotamp.plan.verifier import verify_plan
 from relotamp.planner.conflicts import has_candidate, sealing_placement
+from relotamp.planner.context import Stats
 from relotamp.planner.planner import build_context, plan_task
 from relotamp.planner.search import Candidate
 from relotamp.task.loader import load_task
@@ -50,13 +51,10 @@ def _toy_dfs(monkeypatch, n, cands, forward_check=False, backjump=False, blames=
         assert culprit is None or (culprit in placed and culprit not in known)
         return culprit
 
-    class Stats:
-        dfs_nodes = backtracks = backjumps = 0
-
     class Ctx:
         names = [f"o{i}" for i in range(n)]
         start_state = state(set())
-        stats = Stats()
+        stats = Stats()  # the planner's: counts, and the phase clock the forward check uses
 
         def expired(self):
             return False

@@ -65,8 +65,22 @@ def test_presets_plan_with_a_verified_prerelocation(method):
     assert result.plan.meta.method == f"{method}-v{5 if method == 'relopush-boss' else 4}"
     optimizer = "drake-boss" if method == "relopush-boss" else "drake-bo"
     assert result.plan.meta.components["optimizer"].name == optimizer
-    records = result.plan.meta.optimizer_records
+    # every call's record is in the context; the plan keeps those of the prerelocation it uses
+    records = result.context.optimizer_records
     assert records and all(r["optimizer"] == optimizer and r["solver"] == "snopt" for r in records)
+    assert len(records) == result.plan.metrics.search.optimizer_calls
+    summary = result.plan.metrics.search.optimizers
+    assert list(summary) == [optimizer] and summary[optimizer].calls == len(records)
+    assert summary[optimizer].successes == sum(r["success"] for r in records) >= 1
+    used = result.plan.meta.optimizer_records
+    assert result.plan.meta.optimizer_records_kept == "used"
+    assert len(used) == 1 and used[0] in records and used[0]["object"] == result.plan.actions[1].object
+    # the landscape figure marks the seeds of the used problem's departure face from them
+    from relotamp.figures import cost_landscape
+
+    land = cost_landscape(task, result.plan, resolution=0.25)
+    face_seeds = [run["seed_pose"] for run in used[0]["runs"] if run["departure_face"] == land.departure_face]
+    assert land.seeds and all(any(np.allclose(p, q) for q in face_seeds) for _, p in land.seeds)
     runs = [run for r in records for run in r["runs"]]
     assert runs
     for run in runs:

@@ -126,7 +126,13 @@ def test_plan_with_optimizer_option(plugin_env, tmp_path):
     assert [a.kind for a in plan.actions] == ["transit", "prerelocation", "transit", "push"]
     assert plan.meta.components["optimizer"].name == "random-restart"
     assert plan.meta.components["optimizer"].version == "0.1.0"  # the plugin's own version
+    # the plan keeps the record of the prerelocation it uses, and a summary of every call
+    assert plan.meta.optimizer_records and plan.meta.optimizer_records_kept == "used"
     assert all(r["optimizer"] == "random-restart" for r in plan.meta.optimizer_records)
+    summary = plan.metrics.search.optimizers
+    assert (
+        list(summary) == ["random-restart"] and summary["random-restart"].calls == plan.metrics.search.optimizer_calls
+    )
     assert run_cli("verify", ROOM, out).exit_code == 0
 
 

@@ -83,7 +83,8 @@ class DepthFirstSequencer(Sequencer):
         if cands is None:
             cands = candidates(ctx, state, PTGraph(ctx, state))
         if self.forward_check and placeable is None:
-            placeable = cands.objects_with_candidates()
+            with ctx.stats.phase("forward_check"):
+                placeable = cands.objects_with_candidates()
         if self.max_candidates_per_depth is not None:
             cands = cands[: self.max_candidates_per_depth]
         if not cands:
@@ -116,8 +117,9 @@ class DepthFirstSequencer(Sequencer):
             return None
         child = still = None
         if self.forward_check and step.state.unarranged:
-            child = candidates(ctx, step.state, PTGraph(ctx, step.state))
-            still = child.objects_with_candidates(placeable)
+            with ctx.stats.phase("forward_check"):
+                child = candidates(ctx, step.state, PTGraph(ctx, step.state))
+                still = child.objects_with_candidates(placeable)
             if (set(placeable) & set(step.state.unarranged)) - set(still):
                 self.deferred += 1
                 deferred.append((cand.obj, step, child, still))

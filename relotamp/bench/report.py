@@ -203,11 +203,39 @@ def scenario_section(s: ScenarioSummary, records: list[dict[str, Any]]) -> str:
         parts.append(f"(Empty because {', '.join(none)} solved no instance.)")
     else:
         parts.append(md_table(QUALITY_HEADER, _quality_rows(s, lambda g: g.common)))
+    phases = phase_cpu_table(s)
+    if phases:
+        parts.append(
+            "Where the CPU time goes: mean seconds per successful run (exclusive by phase, see docs/plan-files.md):"
+        )
+        parts.append(phases)
     fails = _failures(records)
     if fails:
         parts.append("Most frequent failures:")
         parts.append(md_table(["method", "status", "runs", "message"], fails))
     return "\n\n".join(parts)
+
+
+def phase_cpu_table(s: ScenarioSummary) -> str:
+    """Mean CPU per phase of each method's successes (empty when no record has phases)."""
+    from relotamp.plan.model import PHASES
+
+    have = [g for g in s.methods if g.phase_cpu is not None]
+    if not have:
+        return ""
+    seen = {k for g in have for k in g.phase_cpu.seconds}
+    names = [p for p in PHASES if p in seen] + sorted(seen - set(PHASES) - {"other", "total"})
+    header = ["method", "n", *names, "other", "total", "optimiser calls (failed)"]
+    rows = [
+        [
+            g.method,
+            g.phase_cpu.n,
+            *(_num(g.phase_cpu.seconds.get(k, 0.0)) for k in [*names, "other", "total"]),
+            f"{g.phase_cpu.optimizer_calls:.0f} ({g.phase_cpu.optimizer_failures:.0f})",
+        ]
+        for g in have
+    ]
+    return md_table(header, rows)
 
 
 def _distinct(records: list[dict[str, Any]], field: str) -> list[tuple[str, int]]:

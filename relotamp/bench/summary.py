@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from relotamp.bench.ledger_read import STATUSES
@@ -64,6 +64,51 @@ class Quality:
 
 
 @dataclass(frozen=True)
+class PhaseCpu:
+    """Where the CPU time of successful runs went: the mean over `n` runs of each phase's
+    exclusive CPU time (s; `search.phases` of the record, verification left out as it is
+    not part of `cpu_time`), of the rest (`other` = `cpu_time` less the phases) and of
+    `cpu_time` itself (`total`); the mean optimiser calls and failed calls per run."""
+
+    n: int
+    seconds: dict[str, float] = field(default_factory=dict)
+    optimizer_calls: float = 0.0
+    optimizer_failures: float = 0.0
+
+    @classmethod
+    def of(cls, successes: list[dict[str, Any]]) -> PhaseCpu | None:
+        def number(x: Any) -> bool:
+            return isinstance(x, int | float) and not isinstance(x, bool)
+
+        rows = [
+            r
+            for r in successes
+            if isinstance(r.get("search"), dict)
+            and isinstance(r["search"].get("phases"), dict)
+            and number(r.get("cpu_time"))
+        ]
+        if not rows:
+            return None
+        sums: dict[str, float] = {}
+        calls = failures = 0.0
+        for r in rows:
+            inside = 0.0
+            for name, ph in r["search"]["phases"].items():
+                if name == "verification" or not isinstance(ph, dict) or not number(ph.get("cpu_time")):
+                    continue
+                sums[name] = sums.get(name, 0.0) + ph["cpu_time"]
+                inside += ph["cpu_time"]
+            sums["other"] = sums.get("other", 0.0) + r["cpu_time"] - inside
+            sums["total"] = sums.get("total", 0.0) + r["cpu_time"]
+            for o in (r["search"].get("optimizers") or {}).values():
+                if isinstance(o, dict):
+                    calls += o.get("calls", 0) if number(o.get("calls")) else 0
+                    failures += o.get("failures", 0) if number(o.get("failures")) else 0
+        n = len(rows)
+        return cls(n, {k: v / n for k, v in sums.items()}, calls / n, failures / n)
+
+
+@dataclass(frozen=True)
 class MethodSummary:
     """One method on one scenario."""
 
@@ -75,6 +120,8 @@ class MethodSummary:
     success_ci: tuple[float, float]
     quality: Quality
     common: Quality
+    #: mean exclusive CPU time (s) per phase over the successes that record it (`phase_cpu`)
+    phase_cpu: PhaseCpu | None = None
 
     @property
     def successes(self) -> int:
@@ -127,6 +174,7 @@ def summarise_scenario(name: str, records: list[dict[str, Any]]) -> ScenarioSumm
                 success_ci=wilson_interval(statuses["success"], len(rs)),
                 quality=Quality.of(ok),
                 common=Quality.of([r for r in ok if instance_id(r) in common]),
+                phase_cpu=PhaseCpu.of(ok),
             )
         )
     return ScenarioSummary(name, m, seen, tuple(methods), tuple(sorted(common, key=sort_key)))

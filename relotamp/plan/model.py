@@ -63,8 +63,51 @@ class Action(_Model):
         return sum(s.length for s in self.segments)
 
 
+class PhaseTime(_Model):
+    """Time spent in one phase of planning (`SearchStats.phases`), in seconds.
+
+    `cpu_time` / `wall_time` are *exclusive*: a phase that runs inside another (a PT-graph
+    build inside the forward check, an optimiser call inside a candidate queue's iteration)
+    is charged to the innermost phase only, so the exclusive times of all phases never add
+    up to more than the time they were measured in.  `*_inclusive` counts everything that
+    ran inside the phase (the outermost entry only, when a phase is re-entered within
+    itself).  CPU is `time.process_time()` of the planning process."""
+
+    calls: int = 0
+    cpu_time: float = 0.0
+    wall_time: float = 0.0
+    cpu_time_inclusive: float = 0.0
+    wall_time_inclusive: float = 0.0
+
+
+class OptimizerStats(_Model):
+    """The calls of one prerelocation optimiser (`SearchStats.optimizers`, keyed by the
+    name the optimiser reports, e.g. `drake-boss`, `sampled-best`).
+
+    `memoised`: calls it answered entirely from its memo (every optimisation run of the
+    call marked `memoised`, or the call itself); `statuses`: the number of calls per
+    status (the record's `status`, or `success` for a success without one).  Times are of
+    the whole call as the planner sees it (inclusive)."""
+
+    calls: int = 0
+    successes: int = 0
+    failures: int = 0
+    memoised: int = 0
+    cpu_time: float = 0.0
+    wall_time: float = 0.0
+    statuses: dict[str, int] = Field(default_factory=dict)
+
+
+#: the phases `SearchStats.phases` may hold, in the order the plan summary shows them
+PHASES = ("graph", "candidates", "forward_check", "optimizer", "realize", "transit", "clearing", "verification")
+
+
 class SearchStats(_Model):
-    """Search effort: counts, and seconds spent in graph builds, transits and optimisers."""
+    """Search effort: counts, and seconds spent in graph builds, transits and optimisers.
+
+    `graph_time`, `transit_time` and `optimizer_time` are the wall time of those calls
+    (kept for older readers); `phases` and `optimizers` (added later, absent from older
+    plans) break the time down by phase, in CPU and wall time."""
 
     graph_builds: int = 0
     edges_evaluated: int = 0
@@ -78,6 +121,8 @@ class SearchStats(_Model):
     graph_time: float = 0.0
     transit_time: float = 0.0
     optimizer_time: float = 0.0
+    phases: dict[str, PhaseTime] = Field(default_factory=dict)
+    optimizers: dict[str, OptimizerStats] = Field(default_factory=dict)
 
 
 class Metrics(_Model):
@@ -105,7 +150,14 @@ class PlanMeta(_Model):
     wall_time: float = Field(description="planning wall time (s)")
     cpu_time: float = Field(description="planning CPU time of the process (s)")
     relotamp_version: str
-    optimizer_records: list[dict[str, Any]] = Field(default_factory=list)
+    optimizer_records: list[dict[str, Any]] = Field(
+        default_factory=list,
+        description="optimiser call records: those of the prerelocations the plan uses "
+        "(optimizer_records_kept 'used'), or every call ('all', and in plans of older versions)",
+    )
+    optimizer_records_kept: Literal["all", "used", "none"] = Field(
+        "all", description="which optimiser records the plan holds; 'all' in plans of older versions"
+    )
 
 
 class Plan(_Model):

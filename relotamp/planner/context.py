@@ -7,16 +7,17 @@ spacing and statistics are defined in one place.
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from pydantic import ConfigDict
+from pydantic import ConfigDict, PrivateAttr
 
 from relotamp.geometry import ConvexPolygon, RobotFootprint, SweepChecker, angle_distance
 from relotamp.interfaces import MotionPrimitive, PathPiece, TransitPlanner, TransitQuery, TransitResult, sample_pieces
-from relotamp.plan.model import SearchStats
+from relotamp.plan.model import OptimizerStats, PhaseTime, SearchStats
 from relotamp.planner.state import WorldState
 from relotamp.task.model import Task
 
@@ -24,10 +25,105 @@ from relotamp.task.model import Task
 CHECK_SPACING = 0.01
 
 
-class Stats(SearchStats):
-    """The search statistics while planning (mutable; frozen into the plan's metadata)."""
+_MUTABLE = ConfigDict(frozen=False, strict=True, extra="forbid", validate_assignment=False)
 
-    model_config = ConfigDict(frozen=False, strict=True, extra="forbid", validate_assignment=False)
+
+class _PhaseAcc(PhaseTime):
+    model_config = _MUTABLE
+
+
+class _OptimizerAcc(OptimizerStats):
+    model_config = _MUTABLE
+
+
+class Phase:
+    """One timed entry into a phase (`Stats.phase`), a context manager.  After it exits,
+    `cpu` and `wall` hold its inclusive CPU and wall time (s)."""
+
+    __slots__ = ("stats", "name", "cpu", "wall", "_c0", "_w0", "_child_cpu", "_child_wall")
+
+    def __init__(self, stats: Stats, name: str):
+        self.stats, self.name = stats, name
+        self.cpu = self.wall = self._child_cpu = self._child_wall = 0.0
+
+    def __enter__(self) -> Phase:
+        self.stats._stack.append(self)
+        self._c0, self._w0 = time.process_time(), time.perf_counter()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.cpu = cpu = time.process_time() - self._c0
+        self.wall = wall = time.perf_counter() - self._w0
+        stack = self.stats._stack
+        if stack and stack[-1] is self:
+            stack.pop()
+        else:  # not left in the order entered (a generator left mid-phase): still close it
+            stack.remove(self)
+        acc = self.stats.phases.get(self.name)
+        if acc is None:
+            acc = self.stats.phases[self.name] = _PhaseAcc()
+        acc.calls += 1
+        acc.cpu_time += cpu - self._child_cpu
+        acc.wall_time += wall - self._child_wall
+        if all(p.name != self.name for p in stack):  # the outermost entry of this phase
+            acc.cpu_time_inclusive += cpu
+            acc.wall_time_inclusive += wall
+        if stack:
+            stack[-1]._child_cpu += cpu
+            stack[-1]._child_wall += wall
+
+
+class Stats(SearchStats):
+    """The search statistics while planning (mutable; frozen into the plan's metadata).
+
+    `phase(name)` times a block into `phases[name]`, exclusively by stack (see
+    `PhaseTime`): `with ctx.stats.phase("graph") as ph: ...`, then `ph.wall`/`ph.cpu` are
+    the block's own inclusive durations.  `timed(name)` decorates a function whose first
+    argument is the planning context.  `count_optimizer` adds one optimiser call to
+    `optimizers`."""
+
+    model_config = _MUTABLE
+    _stack: list[Phase] = PrivateAttr(default_factory=list)
+
+    def phase(self, name: str) -> Phase:
+        return Phase(self, name)
+
+    def count_optimizer(self, name: str, record: dict[str, Any], success: bool, phase: Phase) -> None:
+        acc = self.optimizers.get(name)
+        if acc is None:
+            acc = self.optimizers[name] = _OptimizerAcc()
+        acc.calls += 1
+        acc.successes += bool(success)
+        acc.failures += not success
+        acc.memoised += is_memoised(record)
+        acc.cpu_time += phase.cpu
+        acc.wall_time += phase.wall
+        status = record.get("status") or ("success" if success else "failure")
+        acc.statuses[str(status)] = acc.statuses.get(str(status), 0) + 1
+
+
+def is_memoised(record: dict[str, Any]) -> bool:
+    """Did an optimiser answer this call (its record) entirely from its memo: the call
+    marked `memoised`, or every run of a non-empty `runs` list?"""
+    if record.get("memoised") is True:
+        return True
+    runs = record.get("runs")
+    return bool(runs) and isinstance(runs, list) and all(isinstance(r, dict) and r.get("memoised") for r in runs)
+
+
+def timed(name: str):
+    """Decorate a function whose first argument is a `PlanningContext`: each call is timed
+    as phase `name` of its statistics (`Stats.phase`)."""
+
+    def wrap(fn):
+        @functools.wraps(fn)
+        def inner(ctx, *args, **kwargs):
+            with ctx.stats.phase(name):
+                return fn(ctx, *args, **kwargs)
+
+        return inner
+
+    return wrap
 
 
 @dataclass
@@ -260,7 +356,16 @@ class PlanningContext:
         cached = self._transit_memo.get(key)
         if cached is not None:  # the same query in the same world: same answer
             return cached
-        t0 = time.monotonic()
+        with self.stats.phase("transit") as ph:
+            result = self._plan_transit(start, goal, state)
+        self.stats.transit_queries += 1
+        self.stats.transit_failures += not result.success
+        self.stats.transit_time += ph.wall
+        if "time budget" not in result.reason:
+            self._transit_memo[key] = result  # not time-outs: those may succeed with more time
+        return result
+
+    def _plan_transit(self, start: np.ndarray, goal: np.ndarray, state: WorldState) -> TransitResult:
         query = TransitQuery(
             start=np.asarray(start, float),
             goal=np.asarray(goal, float),
@@ -274,9 +379,4 @@ class PlanningContext:
         result = self._enclosed_probe(query)
         if result is None:
             result = self.transit_planner.plan(query, deadline=self.deadline)
-        self.stats.transit_queries += 1
-        self.stats.transit_failures += not result.success
-        self.stats.transit_time += time.monotonic() - t0
-        if "time budget" not in result.reason:
-            self._transit_memo[key] = result  # not time-outs: those may succeed with more time
         return result

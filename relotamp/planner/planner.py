@@ -7,17 +7,20 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 from relotamp import __version__
 from relotamp.errors import InputError, UnknownComponentError
-from relotamp.plan.model import ComponentInfo, Plan, PlanMeta, SearchStats, compute_metrics, task_hash
+from relotamp.plan.model import PHASES, ComponentInfo, Plan, PlanMeta, SearchStats, compute_metrics, task_hash
 from relotamp.planner.actions import pose2
 from relotamp.planner.context import PlanningContext
 from relotamp.planner.presets import KINDS, SLOT_KIND, MethodPreset
 from relotamp.planner.search import SearchOutcome
 from relotamp.registry import Registry
 from relotamp.task.model import Task
+
+#: which optimiser records a plan holds (`PlanMeta.optimizer_records_kept`)
+RecordsKept = Literal["used", "all", "none"]
 
 
 @dataclass
@@ -100,9 +103,27 @@ def _context(task, registry=None, method=None, budget=None, seed=None, component
         prerelocation=built["optimizer"][0],
         deadline=time.monotonic() + budget,
         seed=seed,
-        params={"primitive_name": preset.primitive, "transit_planner_name": preset.transit_planner},
+        params={
+            "primitive_name": preset.primitive,
+            "transit_planner_name": preset.transit_planner,
+            "optimizer_name": preset.optimizer,
+        },
     )
     return ctx, preset, built
+
+
+def _check_records_kept(value: str) -> None:
+    if value not in ("used", "all", "none"):
+        raise InputError(f"optimizer_records must be 'used', 'all' or 'none', got {value!r}")
+
+
+def search_stats(ctx: PlanningContext) -> SearchStats:
+    """The context's statistics, frozen, phases in the order of `PHASES`."""
+    data = ctx.stats.model_dump()
+    order = {name: i for i, name in enumerate(PHASES)}
+    data["phases"] = dict(sorted(data["phases"].items(), key=lambda kv: (order.get(kv[0], len(order)), kv[0])))
+    data["optimizers"] = dict(sorted(data["optimizers"].items()))
+    return SearchStats(**data)
 
 
 def assemble_plan(
@@ -113,9 +134,20 @@ def assemble_plan(
     cpu_time: float,
     components: dict[str, ComponentInfo] | None = None,
     parameters: dict[str, Any] | None = None,
+    optimizer_records: RecordsKept = "used",
 ) -> Plan:
-    """The plan file of a search's actions: metrics, search statistics and metadata."""
+    """The plan file of a search's actions: metrics, search statistics and metadata.
+
+    `optimizer_records`: which of the context's optimiser records the plan holds: those of
+    the prerelocations its actions use (`used`, the default), every one (`all`) or none."""
+    from relotamp.planner.records import used_records
+
     actions = list(actions)
+    _check_records_kept(optimizer_records)
+    if optimizer_records == "used":
+        records = used_records(actions, ctx.optimizer_records)
+    else:
+        records = list(ctx.optimizer_records) if optimizer_records == "all" else []
     meta = PlanMeta(
         task_hash=task_hash(ctx.task),
         task_name=ctx.task.name,
@@ -126,9 +158,10 @@ def assemble_plan(
         wall_time=wall_time,
         cpu_time=cpu_time,
         relotamp_version=__version__,
-        optimizer_records=ctx.optimizer_records,
+        optimizer_records=records,
+        optimizer_records_kept=optimizer_records,
     )
-    search = SearchStats(**ctx.stats.model_dump())
+    search = search_stats(ctx)
     return Plan(
         robot_start=pose2(ctx.start_state.robot), actions=actions, metrics=compute_metrics(actions, search), meta=meta
     )
@@ -143,8 +176,15 @@ def plan_task(
     components: dict[str, str | None] | None = None,
     options: dict[str, dict[str, Any]] | None = None,
     verify: bool = True,
+    optimizer_records: RecordsKept = "used",
 ) -> PlanResult:
-    """Plan `task`; raises `InputError` for bad method/component names or options."""
+    """Plan `task`; raises `InputError` for bad method/component names or options.
+
+    The plan holds the optimiser records of the prerelocations it uses; pass
+    `optimizer_records="all"` for every call's record in the plan (large: thousands of
+    records on 12 objects), or read them all in `result.context.optimizer_records`.  The
+    verifier's time is the plan's `metrics.search.phases["verification"]`."""
+    _check_records_kept(optimizer_records)
     wall0, cpu0 = time.monotonic(), time.process_time()
     ctx, preset, built = _context(task, registry, method, budget, seed, components, options)
     outcome = built["sequencer"][0].run(ctx)
@@ -154,11 +194,16 @@ def plan_task(
     components = {
         slot: ComponentInfo(name=entry.name, version=entry.version) for slot, (_, entry) in built.items() if entry
     }
-    plan = assemble_plan(ctx, outcome.actions, preset.id, wall, cpu, components, dict(preset.options))
+    plan = assemble_plan(
+        ctx, outcome.actions, preset.id, wall, cpu, components, dict(preset.options), optimizer_records
+    )
     report = None
     if verify:
         from relotamp.plan.verifier import verify_plan
 
-        report = verify_plan(task, plan)
+        with ctx.stats.phase("verification"):
+            report = verify_plan(task, plan)
+        search = search_stats(ctx)
+        plan = plan.model_copy(update={"metrics": plan.metrics.model_copy(update={"search": search})})
     ok = report is None or report.ok
     return PlanResult(ok, plan, outcome, report, preset, ctx)

@@ -14,7 +14,6 @@ are re-checked against the moved object alone, and only where it comes near thei
 from __future__ import annotations
 
 import heapq
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,7 +46,15 @@ class PTGraph:
     """The PT-graph of one world state."""
 
     def __init__(self, ctx: PlanningContext, state: WorldState, cache: PushCache | None = None):
-        t0 = time.monotonic()
+        with ctx.stats.phase("graph") as ph:
+            self._init(ctx, state, cache)
+        self.build_time = ph.wall
+        ctx.stats.graph_builds += 1
+        ctx.stats.edges_evaluated += self.n_evaluated
+        ctx.stats.edges_reused += self.n_reused
+        ctx.stats.graph_time += self.build_time
+
+    def _init(self, ctx: PlanningContext, state: WorldState, cache: PushCache | None) -> None:
         self.ctx = ctx
         self.state = state
         self.cache = cache if cache is not None else ctx.push_cache
@@ -65,11 +72,6 @@ class PTGraph:
         self.n_rechecked = 0
         self.n_reused = 0
         self._build()
-        self.build_time = time.monotonic() - t0
-        ctx.stats.graph_builds += 1
-        ctx.stats.edges_evaluated += self.n_evaluated
-        ctx.stats.edges_reused += self.n_reused
-        ctx.stats.graph_time += self.build_time
 
     def _build(self) -> None:
         ctx, state = self.ctx, self.state

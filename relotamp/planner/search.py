@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import dataclasses
 import heapq
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,9 +16,10 @@ import numpy as np
 from relotamp.interfaces import PathPiece, PrerelocationProblem, PrerelocationResult
 from relotamp.plan.model import Action
 from relotamp.planner.actions import end_pose, push_action, segment, transit_action
-from relotamp.planner.context import PlanningContext
+from relotamp.planner.context import PlanningContext, timed
 from relotamp.planner.prerelocation_checks import arrival_pushes, departure_pushes, departures_approachable
 from relotamp.planner.ptgraph import GraphPath, PTGraph
+from relotamp.planner.records import optimizer_record
 from relotamp.planner.state import WorldState
 
 
@@ -54,6 +54,7 @@ class Step:
     state: WorldState
 
 
+@timed("candidates")
 def candidates(
     ctx: PlanningContext, state: WorldState, graph: PTGraph, with_prerelocation: bool = True
 ) -> CandidateQueue:
@@ -162,13 +163,14 @@ BOUND_HEADINGS = 720
 
 def solve_prerelocation(ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem) -> Candidate | None:
     """Ask the optimiser for one problem, record its statistics; the candidate or None."""
-    t0 = time.monotonic()
-    result = ctx.prerelocation.solve(ctx, state, problem, ctx.deadline)
+    with ctx.stats.phase("optimizer") as ph:
+        result = ctx.prerelocation.solve(ctx, state, problem, ctx.deadline)
     ctx.stats.optimizer_calls += 1
-    ctx.stats.optimizer_time += time.monotonic() - t0
+    ctx.stats.optimizer_time += ph.wall
     j, k, l_face = problem.obj, problem.start_face, problem.goal_face
-    if result.stats:
-        ctx.optimizer_records.append({"object": ctx.names[j], "start_face": k, "goal_face": l_face, **result.stats})
+    record = optimizer_record(ctx, problem, result)
+    ctx.optimizer_records.append(record)
+    ctx.stats.count_optimizer(record["optimizer"], record, result.success, ph)
     if not result.success:
         return None
     return Candidate(j, k, l_face, result.cost, prerelocation=result)
@@ -432,6 +434,7 @@ def _prerelocate(ctx, cur, j, k, start, pre) -> tuple[Step | None, str]:
     return Step([act1, *legs, act2], nxt), ""
 
 
+@timed("realize")
 def realize(ctx: PlanningContext, state: WorldState, cand: Candidate) -> tuple[Step | None, str]:
     """Plan every action of a candidate, or say why it cannot be done."""
     actions: list[Action] = []
@@ -446,7 +449,8 @@ def realize(ctx: PlanningContext, state: WorldState, cand: Candidate) -> tuple[S
                     return None, f"{ctx.names[b]} blocks {ctx.names[j]} but is already at its goal"
                 if ctx.clearing is None:
                     return None, "no clearing strategy configured"
-                res = ctx.clearing.clear(ctx, cur, b, keep_clear, j, k, ctx.deadline)
+                with ctx.stats.phase("clearing"):
+                    res = ctx.clearing.clear(ctx, cur, b, keep_clear, j, k, ctx.deadline)
                 if not res.success:
                     return None, f"cannot clear {ctx.names[b]} from {ctx.names[j]}'s way: {res.reason}"
                 legs, why = _transit_to(ctx, cur, res.push_start)
