@@ -133,12 +133,13 @@ def optimizer_call_times(records: list[dict[str, Any]]) -> dict[str, Any] | None
 
 
 def _plan_into(record: dict[str, Any], task: Any, spec: RunSpec) -> None:
-    from relotamp.planner.planner import plan_task
+    from relotamp.planner.planner import plan_task, search_stats
 
     wall0, cpu0 = time.monotonic(), time.process_time()
     result = plan_task(task, method=spec.method, budget=spec.budget, seed=spec.seed)
     wall, cpu = time.monotonic() - wall0, time.process_time() - cpu0
-    record["search"] = result.context.stats.model_dump()
+    # counts, times, and where the CPU went: search.phases / search.optimizers (docs/plan-files.md)
+    record["search"] = search_stats(result.context).model_dump()
     record["optimizer"] = optimizer_call_times(result.context.optimizer_records)
     record["method_id"] = result.preset.id
     if result.success:
