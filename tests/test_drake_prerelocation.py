@@ -406,7 +406,7 @@ def test_lazy_candidates_are_the_eager_order_with_fewer_optimisations():
 
 
 def test_prerelocation_lower_bound_is_below_every_result(room):
-    from relotamp.planner.search import prerelocation_lower_bound
+    from relotamp.planner.prerelocation_bounds import prerelocation_lower_bound
 
     _, ctx = room
     checked = 0
@@ -467,11 +467,75 @@ def test_candidate_queue_never_drops_or_misorders_the_best_prerelocation(room):
         ctx.prerelocation = saved
 
 
+class _CappedCosts(_FixedCosts):
+    """`_FixedCosts` that answers "nothing within the cap" when its cost is above it."""
+
+    def __init__(self, costs):
+        super().__init__(costs)
+        self.capped = []
+
+    def solve_below(self, ctx, state, problem, deadline, cap):
+        from relotamp.interfaces import PrerelocationResult
+
+        cost = self.costs[(problem.start_face, problem.goal_face)]
+        if cost is not None and cost > cap:
+            self.capped.append((problem.start_face, problem.goal_face, cap))
+            return PrerelocationResult(False, reason="above the cap", capped=True)
+        return self.solve(ctx, state, problem, deadline)
+
+
+def test_capped_solves_keep_the_queues_order(room):
+    """Asked only for a prerelocation that beats the waiting candidate, a problem that has
+    none waits after it and is solved in full when its turn comes: the same order."""
+    from relotamp.planner.search import CandidateQueue
+
+    _, ctx = room
+    costs = {(0, 0): 3.0, (0, 1): 1.8, (0, 2): 2.6, (0, 3): 2.0, (1, 0): None, (1, 1): 5.0}
+    fake = _CappedCosts(costs)
+    ctx.prerelocation, saved = fake, ctx.prerelocation
+    try:
+        routed = Candidate(0, 2, 2, 2.0)
+        pending = [(1.0, problem(ctx, 0, 0)), (1.5, problem(ctx, 0, 1)), (2.5, problem(ctx, 0, 2))]
+        pending += [(2.0, problem(ctx, 0, 3)), (0.5, problem(ctx, 1, 0)), (4.0, problem(ctx, 1, 1))]
+        queue = CandidateQueue(ctx, ctx.start_state, [routed], pending)
+        assert queue[0].cost == 1.8
+        assert (0, 0, 2.0) in fake.capped  # 3.0 cannot beat the routed 2.0: not solved in full
+        assert (0, 0) not in fake.asked
+        assert [c.cost for c in queue] == [1.8, 2.0, 2.0, 2.6, 3.0, 5.0]
+        assert [(c.start_face, c.goal_face) for c in queue][1:3] == [(0, 3), (2, 2)]
+        assert (0, 0) in fake.asked  # solved in full once the candidates below 3.0 were out
+    finally:
+        ctx.prerelocation = saved
+
+
+def test_drake_solve_below_skips_faces_above_the_cap_and_otherwise_equals_solve(room):
+    from relotamp.planner.prerelocation_bounds import departure_face_bounds
+
+    _, ctx = room
+    k, g = SOLVABLE[0]
+    p = problem(ctx, k, g)
+    full = DrakePrerelocation().solve(ctx, ctx.start_state, p, time.monotonic() + 30)
+    assert full.success
+    bounds = departure_face_bounds(ctx, p)
+    # a cap below every face's bound: nothing is optimised, and it says so
+    low = DrakePrerelocation().solve_below(ctx, ctx.start_state, p, time.monotonic() + 30, min(bounds.values()) / 2)
+    assert not low.success and low.capped and low.stats["optimizations"] == 0
+    # a cap at the full answer's cost: the full answer, the same runs
+    at = DrakePrerelocation().solve_below(ctx, ctx.start_state, p, time.monotonic() + 30, full.cost)
+    assert at.success and not at.capped
+    assert at.cost == full.cost and np.allclose(at.o_pre, full.o_pre)
+    assert [a.cost for a in at.alternatives] == [a.cost for a in full.alternatives]
+    strip = ("wall_time", "cpu_time")
+    assert [{k: v for k, v in r.items() if k not in strip} for r in at.stats["runs"]] == [
+        {k: v for k, v in r.items() if k not in strip} for r in full.stats["runs"]
+    ]
+
+
 def test_prerelocation_lower_bound_holds_for_any_intermediate_pose():
     # brute force: no o_pre and departure face gives two shortest pushes below the bound;
     # and coupling each push's heading and distance bounds beats the two bounds on their own
     # (the triangle inequality, the paper's rotation bound) somewhere
-    from relotamp.planner.search import prerelocation_lower_bound
+    from relotamp.planner.prerelocation_bounds import prerelocation_lower_bound
 
     ctx = build_context(_room_of_four(), method="relopush-b")
     rng = np.random.default_rng(11)

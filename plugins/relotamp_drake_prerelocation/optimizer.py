@@ -42,6 +42,7 @@ import numpy as np
 
 from relotamp.interfaces import FailureReach, PrerelocationOptimizer, PrerelocationProblem, PrerelocationResult
 from relotamp.planner.context import PlanningContext
+from relotamp.planner.prerelocation_bounds import departure_face_bounds
 from relotamp.planner.prerelocation_checks import arrival_pushes, departure_pushes, departures_approachable
 from relotamp.planner.state import WorldState
 from relotamp_drake_prerelocation.model import (
@@ -109,6 +110,31 @@ class _Geometry:
     obstacles: np.ndarray  # (m, 2) bounding-disc centres of every object in the state
     obstacle_radii: np.ndarray  # (m,)
     others: list[int] = field(default_factory=list)
+
+
+@dataclass
+class _FaceWork:
+    """What the descents of one departure face produced (`DrakePrerelocation._face`)."""
+
+    runs: list[dict[str, Any]] = field(default_factory=list)
+    cands: list[tuple[np.ndarray, int, int]] = field(default_factory=list)  # (o_pre, b, run index; -1: seed)
+    probed: list[tuple[PrerelocationProgram, np.ndarray, float]] = field(default_factory=list)
+    unseeded: bool = False
+    timed_out: bool = False
+
+
+def _joined(done: dict[int, _FaceWork], faces: list[int]):
+    """The runs, candidates and tested points of the faces done, in face order (the order
+    `solve` gives them, whichever faces ran first); run indices renumbered."""
+    runs, cands, probed = [], [], []
+    for b in faces:
+        if b not in done:
+            continue
+        work = done[b]
+        cands += [(z, face, -1 if i < 0 else i + len(runs)) for z, face, i in work.cands]
+        runs += work.runs
+        probed += work.probed
+    return runs, cands, probed
 
 
 class DrakePrerelocation(PrerelocationOptimizer):
@@ -390,6 +416,19 @@ class DrakePrerelocation(PrerelocationOptimizer):
     def solve(
         self, ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem, deadline: float
     ) -> PrerelocationResult:
+        return self._solve(ctx, state, problem, deadline, float("inf"))
+
+    def solve_below(
+        self, ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem, deadline: float, cap: float
+    ) -> PrerelocationResult:
+        """Departure faces whose lower bound (`departure_face_bounds`) is above `cap` are
+        optimised only when the other faces give a verified prerelocation that costs no
+        more than `cap`; then the result is the full one (`solve`'s)."""
+        return self._solve(ctx, state, problem, deadline, cap)
+
+    def _solve(
+        self, ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem, deadline: float, cap: float
+    ) -> PrerelocationResult:
         t0, c0 = time.monotonic(), time.process_time()
         from relotamp_drake_prerelocation import program  # pydrake, only when an optimiser runs
 
@@ -406,101 +445,42 @@ class DrakePrerelocation(PrerelocationOptimizer):
         self._box = geo.box
         if (geo.box[0][:2] > geo.box[1][:2]).any():
             return self._fail("the room is too small for the object", t0)
-        X_OR = ctx.pushing_poses(j, np.zeros(3))
-        runs: list[dict[str, Any]] = []
-        cands: list[tuple[np.ndarray, int, int]] = []  # (o_pre, face b, run index or -1 for a seed)
+        bounds = departure_face_bounds(ctx, problem) if np.isfinite(cap) else {}
+        later = [b for b in faces if round(bounds.get(b, -np.inf), 9) > round(cap, 9)]
+        done: dict[int, _FaceWork] = {}
         timed_out = False
-        unseeded: list[int] = []
-        probed: list[tuple[PrerelocationProgram, np.ndarray, float]] = []
         for b in faces:
-            prog = PrerelocationProgram(
-                ctx.primitive,
-                ctx.rho_push,
-                np.asarray(problem.start_pose, dtype=float),
-                np.asarray(problem.goal_pose, dtype=float),
-                X_OR[k],
-                X_OR[b],
-                geo.room,
-                geo.bodies[k],
-                geo.bodies[b],
-                np.zeros((0, 2)),
-                np.zeros(0),
-                min_push=ctx.resolution,
-            )
-            seeds = (
-                boss_seeds(
-                    problem.start_pose,
-                    problem.goal_pose,
-                    X_OR[k],
-                    X_OR[b],
-                    ctx.rho_push,
-                    self.virtual_seeds,
-                    ctx.resolution,  # a clipped seed's P1, as BO's start (`start_seed`)
-                )
-                if self.seeding == "boss"
-                else []
-            )
-            if self.seeding == "start":
-                seeds = [start_seed(state.poses[j], problem.start_pose, ctx.resolution)]
-            elif all(seed.virtual for seed in seeds):
-                unseeded.append(b)  # neither construction exists (a straight would be negative)
-            # a virtual seed outside the room is no pose at all: it is not optimised from its
-            # clipped image, as a construction's seed is (measured: hardly ever verified)
-            seeds = [s for s in seeds if not s.virtual or _in_box(s.z, geo.box)]
-            for seed in seeds:
-                if time.monotonic() >= deadline:
-                    timed_out = True
-                    break
-                t1, c1 = time.monotonic(), time.process_time()
-                descent, n_obstacles, cached, tested = self._optimise(program, geo, prog, seed)
-                probed += [(prog, z, distance) for z, distance in tested]
-                seed_cost = float(prog.shortest(seed.z[None])[0][0])
-                record = {
-                    "departure_face": b,
-                    "seed": seed.kind,
-                    "seed_cost": _num(seed_cost),
-                    "seed_pose": [float(v) for v in seed.z],
-                    "optimum_pose": [float(v) for v in descent.z],
-                    "optimum_cost": _num(descent.cost),
-                    "solver": self.solver,
-                    "status": descent.status,
-                    "exit_code": descent.exit_code,
-                    "solves": descent.solves,
-                    "evaluations": descent.evaluations,
-                    "constraint_violation": _num(descent.violation),
-                    "seed_violation": _num(descent.seed_violation),
-                    "obstacle_constraints": n_obstacles,
-                    "memoised": cached,
-                    "wall_time": time.monotonic() - t1,
-                    "cpu_time": time.process_time() - c1,
-                }
-                if seed.kind != "start":
-                    turn = required_turn(problem.start_pose, problem.goal_pose, X_OR[k], X_OR[b], 1)
-                    # a virtual seed has no S-C-S curve: construction cost and bound are None
-                    record["seed_construction_cost"] = _num(seed.cost)
-                    record["seed_straights"] = [_num(v) for v in seed.straights]
-                    record["seed_arc"] = _num(seed.arc)
-                    # every prerelocation turns the object by the same angle mod 2π
-                    record["rotation_lower_bound"] = _num(ctx.rho_push * min(turn, 2 * np.pi - turn))
-                    record["theorem_bound"] = _num(seed.bound)
-                    record["seed_excess"] = _num(seed_cost - descent.cost)
-                runs.append(record)
-                cands.append((descent.z, b, len(runs) - 1))
-                cands.append((seed.z, b, -1))
-            if timed_out:
-                break
+            if b not in later and not timed_out:
+                done[b] = self._face(program, ctx, state, problem, geo, b, deadline)
+                timed_out = done[b].timed_out
+        runs, cands, probed = _joined(done, faces)
         results, blockers, approached = self._verified(ctx, state, problem, cands, runs)
+        capped = False
+        if later and not timed_out:
+            if results and round(results[0].cost, 9) <= round(cap, 9):
+                for b in later:  # a prerelocation within the cap: the full answer, as `solve`
+                    if not timed_out:
+                        done[b] = self._face(program, ctx, state, problem, geo, b, deadline)
+                        timed_out = done[b].timed_out
+                runs, cands, probed = _joined(done, faces)
+                results, blockers, approached = self._verified(ctx, state, problem, cands, runs)
+            else:
+                capped = True
         stats = {
             "optimizer": self.name,
             "solver": self.solver,
             "optimizations": len(runs),
-            "faces_without_seed": unseeded,
+            "faces_without_seed": [b for b in faces if b in done and done[b].unseeded],
             "candidates": len(results),
             "cost": _num(results[0].cost) if results else None,
             "wall_time": time.monotonic() - t0,
             "cpu_time": time.process_time() - c0,
             "runs": runs,
         }
+        if capped:
+            reason = f"no prerelocation within the cost cap {cap:.3f} m (departure faces {later} not optimised)"
+            stats["faces_not_optimised"] = later
+            return PrerelocationResult(False, reason=reason, stats={**stats, "status": "capped"}, capped=True)
         if not results:
             if timed_out and not runs:
                 reason = "the time budget ran out before any optimisation"
@@ -517,6 +497,88 @@ class DrakePrerelocation(PrerelocationOptimizer):
             PrerelocationResult(True, r.o_pre, r.departure_face, r.p1, r.p2, r.cost, stats=stats) for r in results
         ]
         return PrerelocationResult.ranked(results[: self.max_alternatives], stats)
+
+    def _face(self, program_module, ctx, state, problem, geo: _Geometry, b: int, deadline: float) -> _FaceWork:
+        """The seeded descents of departure face b: their records, the candidates (each
+        optimum and each seed) and the points tested against every object."""
+        j, k = problem.obj, problem.start_face
+        X_OR = ctx.pushing_poses(j, np.zeros(3))
+        work = _FaceWork()
+        prog = PrerelocationProgram(
+            ctx.primitive,
+            ctx.rho_push,
+            np.asarray(problem.start_pose, dtype=float),
+            np.asarray(problem.goal_pose, dtype=float),
+            X_OR[k],
+            X_OR[b],
+            geo.room,
+            geo.bodies[k],
+            geo.bodies[b],
+            np.zeros((0, 2)),
+            np.zeros(0),
+            min_push=ctx.resolution,
+        )
+        seeds = (
+            boss_seeds(
+                problem.start_pose,
+                problem.goal_pose,
+                X_OR[k],
+                X_OR[b],
+                ctx.rho_push,
+                self.virtual_seeds,
+                ctx.resolution,  # a clipped seed's P1, as BO's start (`start_seed`)
+            )
+            if self.seeding == "boss"
+            else []
+        )
+        if self.seeding == "start":
+            seeds = [start_seed(state.poses[j], problem.start_pose, ctx.resolution)]
+        elif all(seed.virtual for seed in seeds):
+            work.unseeded = True  # neither construction exists (a straight would be negative)
+        # a virtual seed outside the room is no pose at all: it is not optimised from its
+        # clipped image, as a construction's seed is (measured: hardly ever verified)
+        seeds = [s for s in seeds if not s.virtual or _in_box(s.z, geo.box)]
+        for seed in seeds:
+            if time.monotonic() >= deadline:
+                work.timed_out = True
+                break
+            t1, c1 = time.monotonic(), time.process_time()
+            descent, n_obstacles, cached, tested = self._optimise(program_module, geo, prog, seed)
+            work.probed += [(prog, z, distance) for z, distance in tested]
+            seed_cost = float(prog.shortest(seed.z[None])[0][0])
+            record = {
+                "departure_face": b,
+                "seed": seed.kind,
+                "seed_cost": _num(seed_cost),
+                "seed_pose": [float(v) for v in seed.z],
+                "optimum_pose": [float(v) for v in descent.z],
+                "optimum_cost": _num(descent.cost),
+                "solver": self.solver,
+                "status": descent.status,
+                "exit_code": descent.exit_code,
+                "solves": descent.solves,
+                "evaluations": descent.evaluations,
+                "constraint_violation": _num(descent.violation),
+                "seed_violation": _num(descent.seed_violation),
+                "obstacle_constraints": n_obstacles,
+                "memoised": cached,
+                "wall_time": time.monotonic() - t1,
+                "cpu_time": time.process_time() - c1,
+            }
+            if seed.kind != "start":
+                turn = required_turn(problem.start_pose, problem.goal_pose, X_OR[k], X_OR[b], 1)
+                # a virtual seed has no S-C-S curve: construction cost and bound are None
+                record["seed_construction_cost"] = _num(seed.cost)
+                record["seed_straights"] = [_num(v) for v in seed.straights]
+                record["seed_arc"] = _num(seed.arc)
+                # every prerelocation turns the object by the same angle mod 2π
+                record["rotation_lower_bound"] = _num(ctx.rho_push * min(turn, 2 * np.pi - turn))
+                record["theorem_bound"] = _num(seed.bound)
+                record["seed_excess"] = _num(seed_cost - descent.cost)
+            work.runs.append(record)
+            work.cands.append((descent.z, b, len(work.runs) - 1))
+            work.cands.append((seed.z, b, -1))
+        return work
 
     def _verified(self, ctx, state, problem, cands, runs) -> tuple[list[PrerelocationResult], list, np.ndarray]:
         """The candidates the exact check accepts, cheapest first, without duplicates; and

@@ -64,6 +64,9 @@ class PrerelocationResult:
     #: on a failure, optionally: what other objects could have decided it (`FailureReach`);
     #: None: no promise (never for an answer cut short by the deadline)
     reach: FailureReach | None = None
+    #: a failure of `solve_below` that says only "nothing within the cap": a full `solve`
+    #: may still find a costlier prerelocation
+    capped: bool = False
 
     @classmethod
     def ranked(cls, results: list[PrerelocationResult], stats: dict[str, Any]) -> PrerelocationResult:
@@ -97,3 +100,12 @@ class PrerelocationOptimizer(ABC):
         self, ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem, deadline: float
     ) -> PrerelocationResult:
         """Best prerelocation found, or a failure result."""
+
+    def solve_below(
+        self, ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem, deadline: float, cap: float
+    ) -> PrerelocationResult:
+        """`solve`'s result when it holds a prerelocation that costs at most `cap` (m);
+        otherwise either that same result or a failure with `capped=True` ("none within the
+        cap"), so an optimiser may skip work that cannot beat the cap.  The candidate queue
+        asks this when a cheaper candidate is already waiting; the default solves in full."""
+        return self.solve(ctx, state, problem, deadline)

@@ -17,6 +17,7 @@ from relotamp.interfaces import PathPiece, PrerelocationProblem, PrerelocationRe
 from relotamp.plan.model import Action
 from relotamp.planner.actions import end_pose, push_action, segment, transit_action
 from relotamp.planner.context import PlanningContext, timed
+from relotamp.planner.prerelocation_bounds import prerelocation_lower_bound
 from relotamp.planner.prerelocation_checks import arrival_pushes, departure_pushes, departures_approachable
 from relotamp.planner.ptgraph import GraphPath, PTGraph
 from relotamp.planner.records import optimizer_record
@@ -102,76 +103,32 @@ def prerelocation_problems(
     return out
 
 
-def prerelocation_lower_bound(
-    ctx: PlanningContext, problem: PrerelocationProblem, goal_pairs: list[tuple[int, int]] | None = None
-) -> float:
-    """No prerelocation of `problem` costs less than this (m); inf when none can exist.
+@dataclass(frozen=True)
+class Capped:
+    """`solve_prerelocation` with a cap found nothing within it; a full solve may still."""
 
-    Valid for every optimiser, since a result's cost is the length of its two pushes of the
-    motion primitive at ρ_push, each a path of curvature at most 1/ρ.  Such a path from
-    pose p to pose q is at least |q - p| long, and at least ρ·(the angle between their
-    headings), as it turns by at most L/ρ.  For o_pre = (c, θ) and a departure face b (one
-    that pushes the object into its goal pose) the arrival pose A = o_pre * X_OR_k has
-    heading θ + φ_k, the departure pose B = o_pre * X_OR_b heading θ + φ_b, and
-    B - A = R(θ)(r_b - r_k).  With r1(θ), r2(θ) the two heading bounds and
-    w(θ) = p_g - p_s - R(θ)(r_b - r_k), minimising max(|u|, r1) + max(|w - u|, r2) over the
-    translation (u = A - p_s) gives
-
-        L(P1) + L(P2) >= f(θ) = max(r1(θ) + r2(θ), |w(θ)|),
-
-    and f is minimised over θ on a grid of `BOUND_HEADINGS` angles, less the most f can
-    dip between grid points (it is Lipschitz with constant max(2ρ, |r_b - r_k|)).  This is
-    at least |p_g - p_s| - |r_b - r_k| (the triangle inequality) and at least ρ min(Δ, 2π - Δ)
-    for the object's fixed net turn Δ (the paper's Theorem IV.1).  `goal_pairs`:
-    `ctx.goal_face_pairs(obj)` when the caller has it."""
-    j, l_face = problem.obj, problem.goal_face
-    faces = [b for b, g in (ctx.goal_face_pairs(j) if goal_pairs is None else goal_pairs) if g == l_face]
-    if not faces:
-        return float("inf")
-    at_origin = ctx.pushing_poses(j, np.zeros(3))  # (K, 3): the pushing poses in the object frame
-    X_OR, X_k = at_origin[faces], at_origin[problem.start_face]
-    p_s, p_g = np.asarray(problem.start_pose, float), np.asarray(problem.goal_pose, float)
-    rho = ctx.rho_push
-    theta = np.linspace(-np.pi, np.pi, BOUND_HEADINGS, endpoint=False)  # (N,)
-    c, s = np.cos(theta), np.sin(theta)
-    d = X_OR[:, :2] - X_k[:2]  # (F, 2): r_b - r_k
-    wx = p_g[0] - p_s[0] - (c * d[:, 0, None] - s * d[:, 1, None])  # (F, N)
-    wy = p_g[1] - p_s[1] - (s * d[:, 0, None] + c * d[:, 1, None])
-    r1 = rho * np.abs(_wrap(theta + X_k[2] - p_s[2]))  # (N,)
-    r2 = rho * np.abs(_wrap(theta[None] + X_OR[:, 2, None] - p_g[2]))  # (F, N)
-    f = np.maximum(r1 + r2, np.hypot(wx, wy))
-    dip = np.maximum(2 * rho, np.hypot(d[:, 0], d[:, 1])) * np.pi / BOUND_HEADINGS  # L h / 2
-    coupled = f.min(axis=1) - dip
-    # the two bounds on their own (exact, no grid): the coupled one is at least as strong
-    straight = np.hypot(*(p_g[:2] - p_s[:2])) - np.hypot(d[:, 0], d[:, 1])
-    rotation = rho * np.abs(_wrap(p_g[2] - p_s[2] - (X_OR[:, 2] - X_k[2])))
-    per_face = np.maximum(coupled, np.maximum(straight, rotation))
-    # a margin for rounding: the bound must never exceed a true cost
-    return float(max(0.0, per_face.min() - BOUND_SLACK))
+    problem: PrerelocationProblem
 
 
-def _wrap(a):
-    """Angles in [-π, π)."""
-    return np.mod(np.asarray(a) + np.pi, 2 * np.pi) - np.pi
-
-
-#: subtracted from every lower bound (m) so that rounding never lifts it above a true cost
-BOUND_SLACK = 1e-7
-#: headings θ of o_pre on which the coupled bound of `prerelocation_lower_bound` is taken
-BOUND_HEADINGS = 720
-
-
-def solve_prerelocation(ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem) -> Candidate | None:
+def solve_prerelocation(
+    ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem, cap: float = float("inf")
+) -> Candidate | Capped | None:
     """Ask the optimiser for one problem, record its statistics; the candidate or None.
-    With `ctx.prerelocation_screens` (a sequencer's option), problems a screen knows to
-    fail are not solved, and failures that report their reach are remembered."""
+    With a finite `cap` (m) the optimiser may answer only "nothing within the cap"
+    (`PrerelocationOptimizer.solve_below`; `Capped`).  With `ctx.prerelocation_screens` (a
+    sequencer's option), problems a screen knows to fail are not solved, and failures that
+    report their reach are remembered."""
     screens = ctx.prerelocation_screens
     if screens is not None:
         with ctx.stats.phase("screens"):
             if screens.known_failure(ctx, state, problem) is not None:
                 return None
     with ctx.stats.phase("optimizer") as ph:
-        result = ctx.prerelocation.solve(ctx, state, problem, ctx.deadline)
+        below = getattr(ctx.prerelocation, "solve_below", None)  # optimisers that predate it lack it
+        if np.isfinite(cap) and below is not None:
+            result = below(ctx, state, problem, ctx.deadline, cap)
+        else:
+            result = ctx.prerelocation.solve(ctx, state, problem, ctx.deadline)
     ctx.stats.optimizer_calls += 1
     ctx.stats.optimizer_time += ph.wall
     j, k, l_face = problem.obj, problem.start_face, problem.goal_face
@@ -179,6 +136,8 @@ def solve_prerelocation(ctx: PlanningContext, state: WorldState, problem: Prerel
     ctx.optimizer_records.append(record)
     ctx.stats.count_optimizer(record["optimizer"], record, result.success, ph)
     if not result.success:
+        if result.capped:
+            return Capped(problem)
         if screens is not None and result.reach is not None:
             screens.memo.store(state, problem, result.reach, result.reason)
         return None
@@ -236,7 +195,9 @@ class CandidateQueue:
     A sequencer consumes candidates in cost order and usually stops at the first it can
     realise, so most prerelocation problems need never be optimised.  Each pending problem
     waits in a heap under its lower bound; when it reaches the top it is solved and
-    re-inserted under its cost (or dropped on failure).  A candidate is handed out only when
+    re-inserted under its cost (or dropped on failure); when a candidate is already waiting,
+    the optimiser is asked only for one that beats it (`solve_below`), and a problem that
+    has none waits again just after that candidate, to be solved in full there.  A candidate is handed out only when
     no pending bound is below it, so the order is exactly that of solving everything first
     and sorting by `Candidate.sort_key` (a pending entry sorts before a candidate of equal
     rounded cost).  Supports iteration, indexing, slicing from the front, `bool` and `len`
@@ -256,7 +217,7 @@ class CandidateQueue:
             heap: list[tuple] = [(*_key(c.cost, 0), c.obj, c.start_face, c.goal_face, c) for c in ready]
             heap += [(*_key(b, -1), p.obj, p.start_face, p.goal_face, p) for b, p in pending]
             heapq.heapify(heap)
-            _shared = {"ctx": ctx, "state": state, "heap": heap, "out": []}
+            _shared = {"ctx": ctx, "state": state, "heap": heap, "out": [], "full": set()}
         self._shared = _shared
 
     def _fill(self, n: float) -> None:
@@ -273,8 +234,15 @@ class CandidateQueue:
                 continue
             if ctx.expired():  # as the eager form: no new optimisation past the deadline
                 continue
-            cand = solve_prerelocation(ctx, sh["state"], item)
-            if cand is not None:
+            # a waiting candidate it must beat: the optimiser may stop at "nothing that
+            # cheap" (its answer then costs more than the cap); the problem waits after the
+            # candidates of that cost (kind 2), to be solved in full there
+            cap = float("inf") if id(item) in sh["full"] else _cheapest_ready(heap)
+            cand = solve_prerelocation(ctx, sh["state"], item, cap)
+            if isinstance(cand, Capped):
+                sh["full"].add(id(item))
+                heapq.heappush(heap, (*_key(cap, 2), item.obj, item.start_face, item.goal_face, item))
+            elif cand is not None:
                 heapq.heappush(heap, (*_key(cand.cost, 0), cand.obj, cand.start_face, cand.goal_face, cand))
 
     def objects_with_candidates(self, witnesses: dict[int, Candidate] | None = None) -> dict[int, Candidate]:
@@ -358,9 +326,14 @@ class CandidateQueue:
         return self._count()
 
 
+def _cheapest_ready(heap: list[tuple]) -> float:
+    """The cost of the cheapest candidate in the heap (inf when none)."""
+    return min((e[0] for e in heap if isinstance(e[-1], Candidate)), default=float("inf"))
+
+
 def _key(cost: float, kind: int) -> tuple[float, int]:
     """Heap key: rounded cost as `Candidate.sort_key`, pending bounds (-1) before candidates (0),
-    and those before carried-over witnesses (1)."""
+    those before carried-over witnesses (1), and those before problems known to cost more (2)."""
     return (round(float(cost), 9), kind)
 
 
