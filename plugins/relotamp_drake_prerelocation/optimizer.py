@@ -65,9 +65,9 @@ NEAR = 0.3
 #: a solve that ends this far (m) from feasible ends the descent
 HOPELESS = 0.05
 TIMED_OUT = "the time budget ran out"
-#: added to a failure's reach (m): the smooth maximum of the near test overestimates a
-#: distance by at most log(samples) / KS_SHARPNESS (< 0.06 m), and rounding
-REACH_SLACK = 0.1
+#: added to a failure's reach (m), for rounding (the near and hit tests take the exact
+#: worst sample, so no smooth-maximum slack is needed)
+REACH_SLACK = 0.02
 #: a constraint within this of its bound is active (m, m^2)
 ACTIVE_TOL = 1e-5
 #: a multiplier above this (relative to |grad f|) asks for the arc to turn the other way
@@ -631,10 +631,10 @@ class DrakePrerelocation(PrerelocationOptimizer):
 
     def _reach(self, ctx: PlanningContext, j: int, probed, cands, blockers, approached) -> FailureReach:
         """What other objects could have decided a failed solve of object j (`FailureReach`).
-        The descents see only the objects near the surrogate's samples of the pushes at the
-        points tested against every object (a seed that ran: within NEAR; one that did not,
-        and each descent's end: overlapping), so discs round those samples, of the bodies'
-        reach from the rear axle plus that distance and the smooth maximum's slack.  A
+        The descents see only the objects near the surrogate's discs at its samples of the
+        pushes at the points tested against every object (a seed that ran: within NEAR; one
+        that did not, and each descent's end: overlapping), so those discs, grown by that
+        distance (the test takes the exact worst sample, not the smooth maximum).  A
         candidate the exact check rejected stays rejected while one of its blockers stays
         (more objects only block more), and one whose approach test failed while nothing
         moves behind its departure pose."""
@@ -642,16 +642,16 @@ class DrakePrerelocation(PrerelocationOptimizer):
         for prog, z, distance in probed:
             z = np.asarray(z, dtype=float)
             words = prog.best_words(z)
-            poses, _, _ = prog.sample_poses(z, words, None, prog.layout(z, words))
-            r = max(_body_reach(prog.body1), _body_reach(prog.body2)) + distance + REACH_SLACK
-            rows.append(np.column_stack([poses[:, :2], np.full(len(poses), r)]))
+            poses, _, s1 = prog.sample_poses(z, words, None, prog.layout(z, words))
+            for body, at in ((prog.body1, poses[:s1]), (prog.body2, poses[s1:])):
+                rows.append(_body_discs(body, at, distance + REACH_SLACK))
         tested = np.nonzero(approached)[0]
         if tested.size:
             Z = np.array([cands[i][0] for i in tested], dtype=float)
             faces = np.array([cands[i][1] for i in tested])
             depart = ctx.pushing_poses(j, Z)[np.arange(len(Z)), faces]
-            radius = ctx.APPROACH_LENGTH + float(np.hypot(*ctx.robot_vertices.T).max()) + REACH_SLACK
-            rows.append(np.column_stack([depart[:, :2], np.full(len(depart), radius)]))
+            robot = Body(np.zeros((0, 2)), *_robot_cover(ctx))
+            rows.append(_body_discs(robot, ctx.approach_poses(depart).reshape(-1, 3), REACH_SLACK))
         discs = np.concatenate(rows) if rows else np.zeros((0, 3))
         return FailureReach(discs, tuple(blockers))
 
@@ -707,9 +707,21 @@ def _flips(e: Evaluation, bounds: tuple[np.ndarray, np.ndarray], z: np.ndarray, 
     return [i for n, i in enumerate(active_arcs) if lam[n] > MULTIPLIER_TOL * scale]
 
 
-def _body_reach(body: Body) -> float:
-    """Farthest point of a body's footprint points and discs from the rear axle (m)."""
-    return float(max(np.hypot(*body.points.T).max(), (np.hypot(*body.discs.T) + body.radii).max()))
+def _robot_cover(ctx: PlanningContext) -> tuple[np.ndarray, np.ndarray]:
+    """Discs (centres (d, 2), radii (d,)) covering the robot's footprint, robot frame."""
+    fp = ctx.footprint
+    centres, radius = robot_discs(fp.rear, fp.front, fp.width)
+    return centres, np.full(len(centres), radius + ctx.margin)
+
+
+def _body_discs(body: Body, poses: np.ndarray, grow: float) -> np.ndarray:
+    """(len(poses) * d, 3) world discs (x, y, r) of a body's covering discs at robot poses
+    (S, 3), radii grown by `grow`."""
+    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+    x = poses[:, 0, None] + c * body.discs[None, :, 0] - s * body.discs[None, :, 1]
+    y = poses[:, 1, None] + s * body.discs[None, :, 0] + c * body.discs[None, :, 1]
+    r = np.broadcast_to(body.radii[None, :] + grow, x.shape)
+    return np.column_stack([x.ravel(), y.ravel(), r.ravel()])
 
 
 def _in_box(z: np.ndarray, box: tuple[np.ndarray, np.ndarray]) -> bool:

@@ -311,17 +311,23 @@ class PlanningContext:
         full-lock arc of `APPROACH_LENGTH` behind it must be free.  Pushing poses with a
         wall or an object right behind fail this at once instead of exhausting the transit
         planner's budget."""
+        back = self.approach_poses(poses)  # (N, 3, n, 3)
+        free = self.checker(state).poses_free(back.reshape(-1, 3)).reshape(back.shape[:3]).all(axis=2)
+        return free.any(axis=1)
+
+    def approach_poses(self, poses: np.ndarray) -> np.ndarray:
+        """(N, 3, n, 3) the robot poses `approachable` tests behind each pose (N, 3): along
+        the straight and the two full-lock arcs of `APPROACH_LENGTH`, backwards."""
         from relotamp.interfaces import integrate_pieces
 
         poses = np.asarray(poses, dtype=float).reshape(-1, 3)
         n = int(np.ceil(self.APPROACH_LENGTH / self.graph_spacing)) + 1
         back = -np.linspace(0.0, self.APPROACH_LENGTH, n)
-        free = np.zeros(len(poses), dtype=bool)
-        checker = self.checker(state)
-        for k in (0.0, 1.0 / self.rho_transit, -1.0 / self.rho_transit):
-            samples = integrate_pieces(poses[:, None, :], np.full((1, n), k), back[None, :])
-            free |= checker.poses_free(samples.reshape(-1, 3)).reshape(len(poses), n).all(axis=1)
-        return free
+        arcs = [
+            integrate_pieces(poses[:, None, :], np.full((1, n), k), back[None, :])
+            for k in (0.0, 1.0 / self.rho_transit, -1.0 / self.rho_transit)
+        ]
+        return np.stack(arcs, axis=1)
 
     def robot_free_fn(self, state: WorldState):
         """collision_free(poses (N, 3)) for transit: footprint inside and touching no object."""
