@@ -86,10 +86,10 @@ def test_failure_memo_is_kept_while_objects_move_far_away_and_dropped_when_one_c
     ctx = _Ctx(4)
     memo = FailureMemo()
     memo.store(state, problem, reach, "no prerelocation")
-    assert memo.lookup(ctx, state, problem) == "no prerelocation"
+    assert memo.lookup(ctx, state, problem).reason == "no prerelocation"
     # object 3 moves from one far corner to another: the failure holds
     far = state.with_object(3, np.array([3.5, 0.5, 0.3]))
-    assert memo.lookup(ctx, far, problem) == "no prerelocation"
+    assert memo.lookup(ctx, far, problem).reason == "no prerelocation"
     # object 3 moves into the reach disc: it could change the answer
     assert memo.lookup(ctx, state.with_object(3, np.array([1.3, 0.8, 0.0])), problem) is None
     # object 1 (inside the disc) turns in place: it could too
@@ -97,9 +97,15 @@ def test_failure_memo_is_kept_while_objects_move_far_away_and_dropped_when_one_c
     # a rejected candidate stays rejected while one of its blockers stays where it was
     blocked = FailureMemo()
     blocked.store(state, problem, FailureReach(np.zeros((0, 3)), blocker_sets=((1, 2),)), "blocked")
-    assert blocked.lookup(ctx, state.with_object(1, np.array([2.5, 4.0, 0.0])), problem) == "blocked"
+    assert blocked.lookup(ctx, state.with_object(1, np.array([2.5, 4.0, 0.0])), problem).reason == "blocked"
     both_gone = state.with_object(1, np.array([2.5, 4.0, 0.0])).with_object(2, np.array([3.0, 4.0, 0.0]))
     assert blocked.lookup(ctx, both_gone, problem) is None
+    # "nothing within 2.0 m" answers a lower cap, not a higher one, nor a full solve
+    capped = FailureMemo()
+    capped.store(state, problem, reach, "nothing within 2.0 m", cap=2.0)
+    assert capped.lookup(ctx, far, problem, cap=1.5).cap == 2.0
+    assert capped.lookup(ctx, far, problem, cap=2.5) is None
+    assert capped.lookup(ctx, far, problem) is None
     # another problem (or the object itself moved) is not answered
     other = PrerelocationProblem(0, 1, 1, problem.start_pose, problem.goal_pose)
     assert memo.lookup(ctx, state, other) is None
@@ -149,7 +155,7 @@ def test_a_real_failures_reach_is_kept_and_dropped_as_the_solve_agrees():
     memo = FailureMemo()
     memo.store(state, problem, result.reach, result.reason)
     moved = state.with_object(far, state.poses[far] + np.array([0.03, 0.0, 0.0]))
-    assert memo.lookup(ctx, moved, problem) == result.reason
+    assert memo.lookup(ctx, moved, problem).reason == result.reason
     assert not _drake().solve(ctx, moved, problem, time.monotonic() + 30).success
     gone = state
     for b in result.reach.blocker_sets[0]:  # every blocker of one rejected candidate leaves
@@ -161,11 +167,11 @@ def _plan_recording_skips(task, method, monkeypatch):
     skipped = []
     original = PrerelocationScreens.known_failure
 
-    def recording(self, ctx, state, problem):
-        reason = original(self, ctx, state, problem)
-        if reason is not None:
-            skipped.append((ctx, state, problem))
-        return reason
+    def recording(self, ctx, state, problem, cap=float("inf")):
+        known = original(self, ctx, state, problem, cap)
+        if known is not None:
+            skipped.append((ctx, state, problem, cap))
+        return known
 
     monkeypatch.setattr(PrerelocationScreens, "known_failure", recording)
     result = plan_task(task, method=method, budget=300)
@@ -176,8 +182,8 @@ def _plan_recording_skips(task, method, monkeypatch):
 @pytest.mark.parametrize(("source", "method", "seeding"), [("boss-m8-v1", "relopush-boss", "boss")])
 def test_every_skipped_problem_fails_the_full_solve_and_the_plan_is_unchanged(source, method, seeding, monkeypatch):
     """Recorded problems of a real plan: each one a screen skipped has no verified
-    prerelocation by the full solve (a fresh optimiser, no memo), and the plan is the one
-    planned without the screens."""
+    prerelocation by the full solve (a fresh optimiser, no memo), or none within the cost the
+    queue asked for, and the plan is the one planned without the screens."""
     from relotamp.bench.scenarios import resolve_scenario
 
     task = resolve_scenario(source).task(0)
@@ -186,8 +192,9 @@ def test_every_skipped_problem_fails_the_full_solve_and_the_plan_is_unchanged(so
     stats = with_screens.context.stats
     assert len(skipped) == stats.prerelocations_screened + stats.prerelocation_memo_hits >= 100
     assert stats.prerelocation_memo_hits > 0
-    for ctx, state, problem in skipped:
-        assert not _drake(seeding).solve(ctx, state, problem, time.monotonic() + 60).success
+    for ctx, state, problem, cap in skipped:
+        full = _drake(seeding).solve(ctx, state, problem, time.monotonic() + 60)
+        assert not full.success or round(full.cost, 9) > round(cap, 9)
     without = plan_task(task, method=method, budget=300, options={"dfs": {"prerelocation_screens": False}})
     assert without.success
     assert without.context.stats.prerelocations_screened == without.context.stats.prerelocation_memo_hits == 0

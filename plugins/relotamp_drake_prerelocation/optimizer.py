@@ -477,10 +477,14 @@ class DrakePrerelocation(PrerelocationOptimizer):
             "cpu_time": time.process_time() - c0,
             "runs": runs,
         }
+        cut = timed_out or any(r["status"] == TIMED_OUT for r in runs)
         if capped:
             reason = f"no prerelocation within the cost cap {cap:.3f} m (departure faces {later} not optimised)"
             stats["faces_not_optimised"] = later
-            return PrerelocationResult(False, reason=reason, stats={**stats, "status": "capped"}, capped=True)
+            reach = None if cut else self._reach(ctx, problem.obj, probed, cands, blockers, approached)
+            return PrerelocationResult(
+                False, reason=reason, stats={**stats, "status": "capped"}, capped=True, reach=reach
+            )
         if not results:
             if timed_out and not runs:
                 reason = "the time budget ran out before any optimisation"
@@ -490,7 +494,6 @@ class DrakePrerelocation(PrerelocationOptimizer):
                 reason = (
                     "no optimised prerelocation passes the exact check (both pushes free, departure face reachable)"
                 )
-            cut = timed_out or any(r["status"] == TIMED_OUT for r in runs)
             reach = None if cut else self._reach(ctx, problem.obj, probed, cands, blockers, approached)
             return PrerelocationResult(False, reason=reason, stats={**stats, "status": reason}, reach=reach)
         results = [

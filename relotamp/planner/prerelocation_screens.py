@@ -75,6 +75,7 @@ class _Failure:
     poses: np.ndarray  # (m, 3) the object poses the failed solve saw
     reach: FailureReach
     reason: str
+    cap: float = float("inf")  # finite: it found nothing within this cost (`solve_below`)
 
 
 @dataclass
@@ -95,12 +96,18 @@ class FailureMemo:
         ]
         return np.concatenate(parts).round(9).tobytes()
 
-    def lookup(self, ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem) -> str | None:
-        """The reason of a remembered failure that still holds in `state`, else None."""
+    def lookup(
+        self, ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem, cap: float = float("inf")
+    ) -> _Failure | None:
+        """A remembered failure that still holds in `state`, else None.  With a finite
+        `cap`, a remembered "nothing within a cap" at least as high counts too (the faces a
+        lower cap leaves to optimise are among those it optimised)."""
         for failure in self._entries.get(self.key(state, problem), ()):
+            if failure.cap < cap:
+                continue
             moved = np.nonzero(np.abs(failure.poses - state.poses).max(axis=1) > 1e-12)[0]
             if moved.size == 0:
-                return failure.reason
+                return failure
             discs = failure.reach.discs
             if discs_touch_reach(*object_discs(ctx, failure.poses, moved), discs).any():
                 continue
@@ -108,14 +115,21 @@ class FailureMemo:
                 continue
             gone = set(moved.tolist())
             if all(set(blockers) - gone for blockers in failure.reach.blocker_sets):
-                return failure.reason
+                return failure
         return None
 
-    def store(self, state: WorldState, problem: PrerelocationProblem, reach: np.ndarray, reason: str) -> None:
+    def store(
+        self,
+        state: WorldState,
+        problem: PrerelocationProblem,
+        reach: FailureReach,
+        reason: str,
+        cap: float = float("inf"),
+    ) -> None:
         entries = self._entries.setdefault(self.key(state, problem), [])
         if len(entries) >= FAILURES_PER_PROBLEM:
             entries.pop(0)
-        entries.append(_Failure(state.poses, reach, reason))
+        entries.append(_Failure(state.poses, reach, reason, cap))
 
 
 @dataclass
@@ -124,12 +138,16 @@ class PrerelocationScreens:
 
     memo: FailureMemo = field(default_factory=FailureMemo)
 
-    def known_failure(self, ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem) -> str | None:
-        """Why `problem` has no prerelocation in `state`, if a screen knows without solving."""
+    def known_failure(
+        self, ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem, cap: float = float("inf")
+    ) -> tuple[str, float] | None:
+        """`(why, within)` when a screen knows without solving that `problem` has no
+        prerelocation in `state` (within = inf) or none within the cost `within` (>= `cap`)."""
         if goal_pose_blocked(ctx, state, problem):
             ctx.stats.prerelocations_screened += 1
-            return "the goal pushing pose is blocked for every departure face"
-        reason = self.memo.lookup(ctx, state, problem)
-        if reason is not None:
-            ctx.stats.prerelocation_memo_hits += 1
-        return reason
+            return "the goal pushing pose is blocked for every departure face", float("inf")
+        failure = self.memo.lookup(ctx, state, problem, cap)
+        if failure is None:
+            return None
+        ctx.stats.prerelocation_memo_hits += 1
+        return failure.reason, failure.cap

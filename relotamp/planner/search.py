@@ -121,8 +121,9 @@ def solve_prerelocation(
     screens = ctx.prerelocation_screens
     if screens is not None:
         with ctx.stats.phase("screens"):
-            if screens.known_failure(ctx, state, problem) is not None:
-                return None
+            known = screens.known_failure(ctx, state, problem, cap)
+        if known is not None:
+            return Capped(problem) if np.isfinite(known[1]) else None
     with ctx.stats.phase("optimizer") as ph:
         below = getattr(ctx.prerelocation, "solve_below", None)  # optimisers that predate it lack it
         if np.isfinite(cap) and below is not None:
@@ -136,11 +137,9 @@ def solve_prerelocation(
     ctx.optimizer_records.append(record)
     ctx.stats.count_optimizer(record["optimizer"], record, result.success, ph)
     if not result.success:
-        if result.capped:
-            return Capped(problem)
         if screens is not None and result.reach is not None:
-            screens.memo.store(state, problem, result.reach, result.reason)
-        return None
+            screens.memo.store(state, problem, result.reach, result.reason, cap if result.capped else float("inf"))
+        return Capped(problem) if result.capped else None
     return Candidate(j, k, l_face, result.cost, prerelocation=result)
 
 
