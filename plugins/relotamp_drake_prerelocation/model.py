@@ -229,8 +229,26 @@ class PrerelocationProgram:
         keep the arcs continuous (None: arcs in [0, 2π)).  Rows: the four arcs, L(P1), the
         existence margins of LSR / RSL words, then (when constrained) the room rows of P1
         and P2, the clearance rows of P1 and P2."""
+        cost, grad, seg6, dseg6, exist, dexist, g, J, worst = self.kernel_evaluate(z, words, branch, layout)
+        arcs = seg6[[0, 2, 3, 5]]
+        return Evaluation(
+            cost=float(cost),
+            grad=grad,
+            arcs=arcs,
+            arcs_jac=dseg6[[0, 2, 3, 5]],
+            exist=exist,
+            exist_jac=dexist,
+            g=g,
+            J=J,
+            worst=worst,
+        )
+
+    def kernel_evaluate(self, z: np.ndarray, words: tuple[int, int], branch, layout: Layout) -> tuple:
+        """`evaluate` as the compiled kernel returns it, (cost, grad, seg6, dseg6, exist,
+        dexist, g, J, worst), without building an `Evaluation` (a local solve's callbacks
+        need only cost, grad, g and J, at 30-60 points per solve)."""
         ix = self._index(words, layout)
-        cost, grad, seg6, dseg6, exist, dexist, g, J, worst = kernel.evaluate(
+        return kernel.evaluate(
             *self._push_arguments(z, ix, branch),
             ix.opposite,
             float(self.min_push),
@@ -247,18 +265,6 @@ class PrerelocationProgram:
             self.obstacles,
             self.obstacle_radii,
             KS_SHARPNESS,
-        )
-        arcs = seg6[[0, 2, 3, 5]]
-        return Evaluation(
-            cost=float(cost),
-            grad=grad,
-            arcs=arcs,
-            arcs_jac=dseg6[[0, 2, 3, 5]],
-            exist=exist,
-            exist_jac=dexist,
-            g=g,
-            J=J,
-            worst=worst,
         )
 
     def sample_poses(self, z: np.ndarray, words: tuple[int, int], branch, layout: Layout):

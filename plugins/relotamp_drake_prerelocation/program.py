@@ -6,6 +6,16 @@ gradient (`model.PrerelocationProgram.evaluate`) and returns an AutoDiffXd whose
 gradient chained with the inputs' derivatives (no finite differences).  The constraints
 are one Python function of the same kind (the word pair's arcs >= 0 and existence, the
 pushes' room and clearance rows).  Cost and constraints share one evaluation per point.
+
+What one solve costs (issue 12, docs/benchmarks.md "One local solve"): 3.5-4.7 ms CPU for
+30-40 points.  Fixed per solve, ~0.3 ms: SNOPT's set-up inside Drake (~0.13 ms with a C++
+cost, ~0.26 ms with Python ones), building the `MathematicalProgram` (~0.02 ms), silencing
+stdout (~0.01 ms).  Reusing one program per constraint-row count, with the callbacks
+reading a holder and the bounds set through the bindings, would save ~0.015 ms per solve
+(0.4 %), so programs are built afresh: nothing of one solve can reach the next.  The rest
+is per point: SNOPT and Drake's C++ side (a little over half) and the Python callbacks (the
+compiled evaluation ~13 us, reading the AutoDiffXd input and building the output).
+`_Callbacks` keeps the latter small; that, not the fixed part, is what got cheaper.
 """
 
 from __future__ import annotations
@@ -14,6 +24,7 @@ import contextlib
 import ctypes
 import logging
 import os
+import struct
 import sys
 import time
 from dataclasses import dataclass
@@ -29,7 +40,7 @@ os.environ.setdefault("GFORTRAN_UNBUFFERED_PRECONNECTED", "y")
 from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
 from pydrake.solvers import IpoptSolver, MathematicalProgram, NloptSolver, SnoptSolver, SolverOptions
 
-from relotamp_drake_prerelocation.model import Evaluation, Layout, PrerelocationProgram
+from relotamp_drake_prerelocation.model import Layout, PrerelocationProgram
 
 SOLVERS = {"snopt": SnoptSolver, "ipopt": IpoptSolver, "nlopt": NloptSolver}
 
@@ -155,33 +166,83 @@ def _exit_code(name: str, result) -> int | None:
     return int(details.status)
 
 
-def drake_functions(program: PrerelocationProgram, words: tuple[int, int], branch, layout: Layout):
+class _Callbacks:
+    """The cost f and the constraints g of one fixed-word program as Drake calls them, and
+    the last point they evaluated (both share one evaluation per point).
+
+    `in_solver`: the functions are called by a Drake solver only, which gives every
+    evaluator `math::InitializeAutoDiff(x)` of its binding's variables (SNOPT, IPOPT and
+    NLopt alike), i.e. derivatives that are the identity.  Then the first AutoDiffXd call of
+    each function checks that they are, and its later calls skip reading them and the
+    chain rule, a product with the identity (equal up to the sign of a zero).  Without
+    `in_solver` every call chains."""
+
+    __slots__ = ("program", "words", "branch", "layout", "key", "rows", "count", "in_solver", "identity")
+
+    def __init__(self, program: PrerelocationProgram, words, branch, layout: Layout, in_solver: bool = False):
+        self.program, self.words, self.branch, self.layout = program, words, branch, layout
+        self.key, self.rows, self.count = None, None, 0
+        self.in_solver = in_solver
+        self.identity = [False, False]  # f's and g's derivatives checked to be the identity
+
+    def point(self, z) -> tuple:
+        """(cost, grad, g, J) at z, a float array or an AutoDiffXd array (its values)."""
+        if z.dtype == object and z.ndim == 1 and len(z) == 3:
+            # three scalar reads are cheaper than ExtractValue; the key is the bytes of
+            # the float array, as below (so exactly the same points count as distinct)
+            values = (z[0].value(), z[1].value(), z[2].value())
+            key = _PACK3(*values)
+            if self.key == key:
+                return self.rows
+            v = np.array(values)
+        else:
+            v = np.asarray(ExtractValue(z) if z.dtype == object else z, dtype=float).reshape(-1)
+            key = v.tobytes()
+            if self.key == key:
+                return self.rows
+        # the kernel's outputs without building a `model.Evaluation` (~8 us per point)
+        cost, grad, _, _, _, _, g, J, _ = self.program.kernel_evaluate(v, self.words, self.branch, self.layout)
+        self.key, self.rows = key, (float(cost), grad, g, J)
+        self.count += 1
+        return self.rows
+
+    def seed(self, z, which: int):
+        """The derivatives of z (ExtractGradient), or None where they are the identity."""
+        if self.identity[which]:
+            return None
+        G = ExtractGradient(z)
+        if G.shape == (3, 3) and (G == _EYE3).all():
+            self.identity[which] = self.in_solver
+            return None
+        return G
+
+    def f(self, z):
+        cost, grad, _, _ = self.point(z)
+        if z.dtype == object:
+            G = self.seed(z, 0)
+            return AutoDiffXd(cost, grad if G is None else grad @ G)
+        return cost
+
+    def g(self, z):
+        _, _, g, J = self.point(z)
+        if z.dtype == object:
+            G = self.seed(z, 1)
+            return InitializeAutoDiff(g.reshape(-1, 1), J if G is None else J @ G).reshape(-1)
+        return g
+
+
+_PACK3 = struct.Struct("=3d").pack
+_EYE3 = np.eye(3)
+
+
+def drake_functions(program: PrerelocationProgram, words: tuple[int, int], branch, layout: Layout, in_solver=False):
     """The cost f(z) and the constraints g(z) exactly as given to Drake, for one word pair,
     branch and layout: called with AutoDiffXd arrays they return AutoDiffXd values whose
-    derivatives are the analytic gradients chained with the inputs' derivatives; with floats,
-    floats.  Both share one evaluation per point; the third function counts the points."""
-    last: list = [None, None, 0]  # the z of the last evaluation, its result, the count
-
-    def evaluate(v: np.ndarray) -> Evaluation:
-        key = v.tobytes()
-        if last[0] != key:
-            last[0], last[1] = key, program.evaluate(v, words, branch, layout)
-            last[2] += 1
-        return last[1]
-
-    def f(z):
-        if z.dtype == object:
-            e = evaluate(ExtractValue(z).reshape(-1))
-            return AutoDiffXd(e.cost, e.grad @ ExtractGradient(z))
-        return evaluate(np.asarray(z, dtype=float)).cost
-
-    def g(z):
-        if z.dtype == object:
-            e = evaluate(ExtractValue(z).reshape(-1))
-            return InitializeAutoDiff(e.g.reshape(-1, 1), e.J @ ExtractGradient(z)).reshape(-1)
-        return evaluate(np.asarray(z, dtype=float)).g
-
-    return f, g, lambda: last[2]
+    derivatives are the analytic gradients chained with the inputs' derivatives (with
+    `in_solver`, as a Drake solver calls them: see `_Callbacks`); with floats, floats.  Both
+    share one evaluation per point; the third function counts the points."""
+    held = _Callbacks(program, words, branch, layout, in_solver)
+    return held.f, held.g, lambda: held.count
 
 
 def solve_fixed_words(
@@ -197,7 +258,7 @@ def solve_fixed_words(
     """Minimise the fixed-word cost from z0 subject to the box on (x, y, θ) and every
     constraint row of `program` (arcs >= 0 on `branch`, existence, room, clearance)."""
     t0 = time.perf_counter()
-    f, g, count = drake_functions(program, words, branch, layout)
+    f, g, count = drake_functions(program, words, branch, layout, in_solver=True)
     prog = MathematicalProgram()
     z = prog.NewContinuousVariables(3, "o_pre")
     prog.AddCost(f, z)
