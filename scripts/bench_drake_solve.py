@@ -118,26 +118,28 @@ def fixed_overhead() -> None:
 
 
 def recorded_solves(repeats: int = 5) -> None:
+    """`solve_fixed_words` against the implementation before issue 12 (the test's
+    `_reference_solve`), interleaved problem by problem so that both see the same load."""
     sys.path.insert(0, str(ROOT / "tests"))
     from relotamp_drake_prerelocation import program as P
-    from test_drake_solve import _recorded  # the recorded problems, as the test reads them
+    from test_drake_solve import _recorded, _reference_solve
 
     opts = P.solver_options("snopt", 20, None)
     problems = _recorded()
-    best = np.full(len(problems), np.inf)
-    points = 0
+    variants = {"solve_fixed_words": P.solve_fixed_words, "before issue 12": _reference_solve}
+    best = {name: np.full(len(problems), np.inf) for name in variants}
+    points = sum(P.solve_fixed_words(*p, "snopt", opts).evaluations for p in problems)
     for _ in range(repeats):
         for i, p in enumerate(problems):
-            c0 = time.process_time()
-            out = P.solve_fixed_words(*p, "snopt", opts)
-            best[i] = min(best[i], time.process_time() - c0)
-            points += out.evaluations
-    points /= repeats
+            for name, solve in variants.items():
+                c0 = time.process_time()
+                solve(*p, "snopt", opts)
+                best[name][i] = min(best[name][i], time.process_time() - c0)
     print(
-        f"solve_fixed_words on the {len(problems)} recorded problems: {best.mean() * 1e3:.3f} ms per solve, "
-        f"{best.sum() / points * 1e6:.1f} us per point ({points / len(problems):.1f} points per solve; "
-        f"CPU, minimum of {repeats} per problem)"
+        f"the {len(problems)} recorded problems ({points / len(problems):.1f} points per solve; CPU, minimum of {repeats}):"
     )
+    for name, t in best.items():
+        print(f"  {name:20s} {t.mean() * 1e3:.3f} ms per solve, {t.sum() / points * 1e6:.1f} us per point")
 
 
 def plan(source: str, budget: float | None) -> None:
