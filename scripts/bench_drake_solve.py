@@ -164,7 +164,7 @@ def plan(source: str, budget: float | None) -> None:
     c0 = time.process_time()
     result = plan_task(task, method="relopush-boss", budget=budget)
     cpu = time.process_time() - c0
-    records = result.plan.meta.optimizer_records if result.plan else []
+    records = result.context.optimizer_records  # every call's record (a plan may keep only some)
     print(
         json.dumps(
             {
