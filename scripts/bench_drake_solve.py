@@ -76,21 +76,19 @@ def fixed_overhead() -> None:
         with P._quiet_stdout(True), P._quiet_drake_log(False):
             pass
 
-    def full():
-        p, _, _ = build()
+    def solve_and_read(p):
         with P._quiet_stdout(True), P._quiet_drake_log(False):
             r = snopt.Solve(p, start, opts)
         r.GetSolution()
         r.get_solution_result()
         r.get_solver_details()
 
+    def full():
+        solve_and_read(build()[0])
+
     def full_reused():
         rebound()
-        with P._quiet_stdout(True), P._quiet_drake_log(False):
-            r = snopt.Solve(prog, start, opts)
-        r.GetSolution()
-        r.get_solution_result()
-        r.get_solver_details()
+        solve_and_read(prog)
 
     def rebound():
         bb.evaluator().set_bounds(box[0], box[1])
