@@ -92,9 +92,10 @@ def task_issues(task: Task) -> list[Issue]:
                 )
             )
     for label, items, verts in (("objects", task.objects, start_v), ("goals", task.goals, goal_v)):
+        hits = _overlaps(verts, verts, polygons_overlap)
         for i in range(len(items)):
             for j in range(i + 1, len(items)):
-                if _overlap(verts[i], verts[j], polygons_overlap):
+                if hits[i, j]:
                     what = "objects overlap at their start poses" if label == "objects" else "goals overlap"
                     issues.append(Issue(f"{label}[{j}].pose", f"{what}: '{items[i].name}' and '{items[j].name}'"))
     robot = task.robot
@@ -102,11 +103,17 @@ def task_issues(task: Task) -> list[Issue]:
     robot_v = footprint.at(np.array(robot.start.as_tuple()))
     if not polygons_inside_rect(robot_v[None], bounds)[0]:
         issues.append(Issue("robot.start", "the robot footprint at its start pose is not inside the workspace"))
-    for o, verts in zip(task.objects, start_v, strict=True):
-        if _overlap(robot_v, verts, polygons_overlap):
+    for o, hit in zip(task.objects, _overlaps([robot_v], start_v, polygons_overlap)[0], strict=True):
+        if hit:
             issues.append(Issue("robot.start", f"the robot footprint at its start pose overlaps object '{o.name}'"))
     return issues
 
 
-def _overlap(a: np.ndarray, b: np.ndarray, polygons_overlap) -> bool:
-    return bool(polygons_overlap(a[None], b[None])[0, 0])
+def _overlaps(a: list[np.ndarray], b: list[np.ndarray], polygons_overlap) -> np.ndarray:
+    """(len(a), len(b)) bool: one batched call when the polygons have equal vertex counts
+    (every benchmark room: a scenario checks thousands of tasks), else pair by pair."""
+    if len({len(v) for v in a}) == 1 and len({len(v) for v in b}) == 1:
+        return np.asarray(polygons_overlap(np.stack(a), np.stack(b)))
+    return np.array([[bool(polygons_overlap(p[None], q[None])[0, 0]) for q in b] for p in a], dtype=bool).reshape(
+        len(a), len(b)
+    )
