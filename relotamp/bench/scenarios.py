@@ -11,9 +11,13 @@ A scenario is a reproducible list of task instances.  Registered names (`list_sc
 * ``boss-m8-v1``: the paper's 100 instances, line i of the bundled
   ``reference/boss_instances/ReloPush-BOSS_8_objects.txt`` (not re-generated).
 * ``relopush-2o`` … ``relopush-8o``: the ReloPush benchmark files (bundled copies).
+* ``layouts-mM`` (M = 10, 12, 13): rooms nobody designed, drawn by `relotamp.bench.layouts`
+  from the seed ``scenario_seed(name)``: 20 base layouts x 5 perturbations, instance i is
+  layout i // 5, perturbation i % 5.  Generated when an instance is asked for, never planned.
 
 Anything else given to :func:`resolve_scenario` is a path: a ReloPush-format file (entry i is
-line i), a folder of task files (instance i is the i-th file in sorted order) or one task file.
+line i), a folder of task files (instance i is the i-th file in sorted order, ``manifest.json``
+excepted) or one task file.
 Resolving is cheap (no planning, no pydrake); instances are built on demand by `task(i)`.
 """
 
@@ -27,6 +31,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from relotamp.bench.layouts import LayoutParams
 from relotamp.errors import InputError, TaskFileError
 from relotamp.task.model import Task
 
@@ -39,8 +44,10 @@ PERTURBATION = np.array([0.05, 0.05, 0.1])
 #: re-draws allowed before an instance is declared impossible (never reached by the rooms)
 MAX_REDRAWS = 1000
 TASK_SUFFIXES = (".yaml", ".yml", ".json")
+#: what `relotamp scenarios generate` writes beside the task files; a folder scenario skips it
+MANIFEST = "manifest.json"
 
-Kind = Literal["perturbed", "lines", "folder", "file"]
+Kind = Literal["perturbed", "layouts", "lines", "folder", "file"]
 
 
 def scenario_seed(name: str) -> int:
@@ -63,6 +70,7 @@ class Scenario:
     path: Path = field(default=Path(), repr=False)
     registered: bool = field(default=False, repr=False)
     nominal_path: Path | None = field(default=None, repr=False)
+    layouts: LayoutParams | None = field(default=None, repr=False)
 
     def _check_index(self, index: int) -> None:
         if isinstance(index, bool) or not isinstance(index, int | np.integer) or not 0 <= index < self.n_instances:
@@ -76,6 +84,10 @@ class Scenario:
         index = int(index)
         if self.kind == "perturbed":
             return perturbed_task(self.name, nominal_task(self.path), index)
+        if self.kind == "layouts":
+            from relotamp.bench.layouts import generated_task
+
+            return generated_task(self.name, self._layouts, index)
         from relotamp.task.loader import load_task
 
         if self.kind == "lines":
@@ -86,8 +98,28 @@ class Scenario:
             task = load_task(self.path)
         return task.model_copy(update={"name": f"{self.name}#{index}"}) if self.registered else task
 
-    def nominal(self) -> Task:
-        """The unperturbed room (what `relotamp scenarios draw` shows); instance 0 when there is none."""
+    @property
+    def _layouts(self) -> LayoutParams:
+        assert self.layouts is not None, "a 'layouts' scenario carries its LayoutParams"
+        return self.layouts
+
+    def layout_of(self, index: int) -> tuple[int, int] | None:
+        """(layout, perturbation) of instance `index` of a generated family, else None."""
+        self._check_index(index)
+        return self._layouts.split(index) if self.kind == "layouts" else None
+
+    def nominal(self, layout: int = 0) -> Task:
+        """The unperturbed room (what `relotamp scenarios draw` shows; base layout `layout` of a
+        generated family); instance 0 when there is none."""
+        if self.kind == "layouts":
+            from relotamp.bench.layouts import base_layout
+
+            params = self._layouts
+            if not 0 <= layout < params.layouts:
+                raise InputError(f"{self.name}: layout {layout} does not exist; it has {params.layouts}")
+            return base_layout(params.seed, params.objects, layout).model_copy(
+                update={"name": f"{self.name} layout {layout}"}
+            )
         return nominal_task(self.nominal_path) if self.nominal_path is not None else self.task(0)
 
     def document(self, index: int) -> dict[str, Any]:
@@ -110,6 +142,8 @@ class Scenario:
             return f"{self.path}#{int(index)}"
         if self.kind == "folder":
             return str(_folder_files(self.path)[index])
+        if self.kind == "layouts":
+            raise InputError(f"{self.name}: an unregistered generated scenario; write it with `scenarios generate`")
         return str(self.path)
 
 
@@ -121,10 +155,13 @@ class _Entry:
     name: str
     description: str
     kind: Kind
-    file: str  # relative to DATA_DIR
+    file: str  # relative to DATA_DIR ("" for generated families)
     nominal: str | None = None  # nominal room, relative to DATA_DIR
+    objects: int = 0  # m of a generated family
 
 
+#: base layouts and perturbations of each registered generated family
+LAYOUTS, PERTURBATIONS = 20, 5
 _BOSS_ROOM = "4.0 x 5.2 m, 0.15 m blocks, robot at (0.5, 0.4, 0)"
 _REGISTRY: tuple[_Entry, ...] = (
     _Entry(
@@ -165,6 +202,17 @@ _REGISTRY: tuple[_Entry, ...] = (
     _Entry(
         "relopush-8o", "ReloPush benchmark, 8 objects (data_8o)", "lines", "reference/relopush_testdata/data_8o.txt"
     ),
+    *(
+        _Entry(
+            f"layouts-m{m}",
+            f"generated rooms, m = {m} ({LAYOUTS} layouts x {PERTURBATIONS} perturbations, "
+            "goals along the walls and an inner ring, robot start anywhere free)",
+            "layouts",
+            "",
+            objects=m,
+        )
+        for m in (10, 12, 13)
+    ),
 )
 #: instances of a generated scenario
 N_GENERATED = 100
@@ -177,6 +225,11 @@ def scenario_names() -> list[str]:
 @cache
 def _registered(name: str) -> Scenario:
     entry = next(e for e in _REGISTRY if e.name == name)
+    if entry.kind == "layouts":
+        params = LayoutParams(entry.objects, LAYOUTS, PERTURBATIONS, scenario_seed(name))
+        return Scenario(
+            name, entry.description, params.objects, params.n_instances, "layouts", registered=True, layouts=params
+        )
     path = DATA_DIR / entry.file
     if entry.kind == "perturbed":
         n_objects, n_instances = len(nominal_task(path).objects), N_GENERATED
@@ -233,7 +286,7 @@ def _load_quiet(path: Path) -> Task | None:
 
 
 def _folder_files(path: Path) -> list[Path]:
-    return sorted(p for p in path.iterdir() if p.is_file() and p.suffix.lower() in TASK_SUFFIXES)
+    return sorted(p for p in path.iterdir() if p.is_file() and p.suffix.lower() in TASK_SUFFIXES and p.name != MANIFEST)
 
 
 def _lines_shape(path: Path) -> tuple[int, int]:
@@ -268,21 +321,29 @@ def perturbation(seed: int, index: int, attempt: int, n_objects: int) -> np.ndar
 
     Attempt 0 draws from ``default_rng([seed, index])``, re-draw k from ``default_rng([seed, index, k])``.
     """
-    key = [seed, index] if attempt == 0 else [seed, index, attempt]
-    rng = np.random.default_rng(key)
+    return _offsets([seed, index], attempt, n_objects)
+
+
+def _offsets(key: list[int], attempt: int, n_objects: int) -> np.ndarray:
+    rng = np.random.default_rng(key if attempt == 0 else [*key, attempt])
     return rng.uniform(-1.0, 1.0, size=(2 * n_objects, 3)) * PERTURBATION
 
 
 def perturbed_task(name: str, nominal: Task, index: int) -> Task:
     """Instance `index` of the generated scenario `name` around `nominal`."""
+    return perturb_task(nominal, [scenario_seed(name), index], f"{name}#{index}")
+
+
+def perturb_task(nominal: Task, key: list[int], name: str) -> Task:
+    """`nominal` with every object and goal perturbed from ``default_rng(key)``, re-drawn from
+    ``default_rng([*key, k])``, k = 1, 2, … until the task checks pass; named `name`."""
     from relotamp.task.checks import task_issues
 
-    seed = scenario_seed(name)
     m = len(nominal.objects)
     base = nominal.model_dump(mode="python")
-    base["name"] = f"{name}#{index}"
+    base["name"] = name
     for attempt in range(MAX_REDRAWS):
-        offsets = perturbation(seed, index, attempt, m)
+        offsets = _offsets(key, attempt, m)
         doc = {**base, "objects": [dict(o) for o in base["objects"]], "goals": [dict(g) for g in base["goals"]]}
         for row, item in zip(offsets, doc["objects"] + doc["goals"], strict=True):
             p = item["pose"]
@@ -294,4 +355,4 @@ def perturbed_task(name: str, nominal: Task, index: int) -> Task:
         task = Task.model_validate(doc)
         if not task_issues(task):
             return task
-    raise InputError(f"{name}#{index}: no valid perturbation in {MAX_REDRAWS} draws; the nominal room is too tight")
+    raise InputError(f"{name}: no valid perturbation in {MAX_REDRAWS} draws; the nominal room is too tight")
