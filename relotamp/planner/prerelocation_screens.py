@@ -23,6 +23,7 @@ the safe direction (they skip only problems that the optimiser's own answer woul
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -132,6 +133,14 @@ class FailureMemo:
         entries.append(_Failure(state.poses, reach, reason, cap))
 
 
+class KnownFailure(NamedTuple):
+    """A screen's answer: `reason`, and `within` = inf when the problem has no
+    prerelocation at all, else the cost within which it has none."""
+
+    reason: str
+    within: float
+
+
 @dataclass
 class PrerelocationScreens:
     """The screens of one planning run (per-run state: a sequencer creates it in `run`)."""
@@ -140,14 +149,14 @@ class PrerelocationScreens:
 
     def known_failure(
         self, ctx: PlanningContext, state: WorldState, problem: PrerelocationProblem, cap: float = float("inf")
-    ) -> tuple[str, float] | None:
-        """`(why, within)` when a screen knows without solving that `problem` has no
-        prerelocation in `state` (within = inf) or none within the cost `within` (>= `cap`)."""
+    ) -> KnownFailure | None:
+        """What a screen knows without solving: that `problem` has no prerelocation in
+        `state`, or none within a cost of at least `cap`; None when none knows."""
         if goal_pose_blocked(ctx, state, problem):
             ctx.stats.prerelocations_screened += 1
-            return "the goal pushing pose is blocked for every departure face", float("inf")
+            return KnownFailure("the goal pushing pose is blocked for every departure face", float("inf"))
         failure = self.memo.lookup(ctx, state, problem, cap)
         if failure is None:
             return None
         ctx.stats.prerelocation_memo_hits += 1
-        return failure.reason, failure.cap
+        return KnownFailure(failure.reason, failure.cap)

@@ -123,7 +123,7 @@ def solve_prerelocation(
         with ctx.stats.phase("screens"):
             known = screens.known_failure(ctx, state, problem, cap)
         if known is not None:
-            return Capped(problem) if np.isfinite(known[1]) else None
+            return Capped(problem) if np.isfinite(known.within) else None
     with ctx.stats.phase("optimizer") as ph:
         below = getattr(ctx.prerelocation, "solve_below", None)  # optimisers that predate it lack it
         if np.isfinite(cap) and below is not None:
