@@ -25,3 +25,27 @@ def shared_reference() -> Path:
     if not SHARED_REFERENCE.is_dir():
         pytest.skip(f"shared reference data not found at {SHARED_REFERENCE}")
     return SHARED_REFERENCE
+
+
+def clearances_ok(task, gap: float, wall: float, robot_gap: float | None = None) -> bool:
+    """Starts and goals each at least `gap` apart and `wall` inside the room (batched, one
+    call each); with `robot_gap`, the robot's start footprint that far from both and inside."""
+    import numpy as np
+
+    from relotamp.geometry import RobotFootprint, polygons_inside_rect, polygons_overlap
+
+    square = task.objects[0].shape.polygon()
+    starts = np.array([square.at(np.array(o.pose.as_tuple())) for o in task.objects])
+    goals = np.array([square.at(np.array(g.pose.as_tuple())) for g in task.goals])
+    for verts in (starts, goals):
+        close = polygons_overlap(verts, verts, gap)
+        np.fill_diagonal(close, False)
+        if close.any():
+            return False
+    placed = [starts, goals]
+    if robot_gap is not None:
+        robot = RobotFootprint().polygon.at(np.array(task.robot.start.as_tuple()))[None]
+        if polygons_overlap(robot, np.concatenate([starts, goals]), robot_gap).any():
+            return False
+        placed.append(robot)
+    return bool(polygons_inside_rect(np.concatenate(placed), task.workspace.bounds, wall).all())

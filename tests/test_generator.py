@@ -10,6 +10,7 @@ import sys
 import numpy as np
 import pytest
 from cli_helpers import run_cli
+from conftest import clearances_ok
 
 from relotamp.bench import generate, layouts
 from relotamp.bench.layouts import LayoutParams, base_layout
@@ -38,21 +39,7 @@ def pinned_pose(task: Task, kind: str, k: int) -> tuple[float, float, float]:
 
 def clear_gaps(task: Task, gap: float, wall: float) -> bool:
     """Blocks (and goals) at least `gap` apart and `wall` inside the room; the robot clear of both."""
-    from relotamp.geometry import RobotFootprint, polygons_inside_rect, polygons_overlap
-
-    square = task.objects[0].shape.polygon()
-    starts = np.array([square.at(np.array(o.pose.as_tuple())) for o in task.objects])
-    goals = np.array([square.at(np.array(g.pose.as_tuple())) for g in task.goals])
-    for verts in (starts, goals):
-        close = polygons_overlap(verts, verts, gap)
-        np.fill_diagonal(close, False)
-        if close.any():
-            return False
-    robot = RobotFootprint().polygon.at(np.array(task.robot.start.as_tuple()))[None]
-    if polygons_overlap(robot, np.concatenate([starts, goals]), 0.05).any():
-        return False
-    inside = polygons_inside_rect(np.concatenate([starts, goals, robot]), task.workspace.bounds, wall)
-    return bool(inside.all())
+    return clearances_ok(task, gap, wall, robot_gap=0.05)
 
 
 def small(seed: int = 11, m: int = 10, k: int = 3, n: int = 2):

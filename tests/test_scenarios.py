@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import clearances_ok
 from typer.testing import CliRunner
 
 from relotamp.bench import planning
@@ -93,21 +94,6 @@ def test_same_instance_twice_is_identical_and_indices_differ():
     assert s.task(7).model_dump() == resolve_scenario("scenario:boss-m11-v1").task(7).model_dump()
     assert s.task(7).name == "boss-m11-v1#7"
     assert not np.allclose(poses(s.task(7)), poses(s.task(8)))
-
-
-def clearances_ok(task: Task, gap: float, wall: float) -> bool:
-    """Starts and goals each at least `gap` apart and `wall` inside the room (batched, one call each)."""
-    from relotamp.geometry import polygons_inside_rect, polygons_overlap
-
-    square = task.objects[0].shape.polygon()
-    starts = np.array([square.at(np.array(o.pose.as_tuple())) for o in task.objects])
-    goals = np.array([square.at(np.array(g.pose.as_tuple())) for g in task.goals])
-    for verts in (starts, goals):
-        close = polygons_overlap(verts, verts, gap)
-        np.fill_diagonal(close, False)
-        if close.any():
-            return False
-    return bool(polygons_inside_rect(np.concatenate([starts, goals]), task.workspace.bounds, wall).all())
 
 
 @pytest.mark.parametrize("name", GENERATED)
