@@ -12,6 +12,7 @@ from conftest import EXAMPLES
 
 from relotamp.interfaces import FailureReach, PrerelocationProblem
 from relotamp.planner import prerelocation_screens as screens_module
+from relotamp.planner.context import PlanningContext
 from relotamp.planner.planner import build_context, plan_task
 from relotamp.planner.prerelocation_screens import FailureMemo, PrerelocationScreens, goal_pose_blocked
 from relotamp.planner.search import prerelocation_problems
@@ -73,12 +74,15 @@ def _memo_scene():
 
 
 class _Ctx:
-    """Enough of a planning context for the memo: the objects' shapes."""
+    """Enough of a planning context for the memo: the objects' shapes and discs."""
+
+    bounding_discs = PlanningContext.bounding_discs
 
     def __init__(self, n):
         from relotamp.geometry import ConvexPolygon
 
         self.polygons = [ConvexPolygon.square(0.15)] * n
+        self.names = [f"o{i}" for i in range(n)]
 
 
 def test_failure_memo_is_kept_while_objects_move_far_away_and_dropped_when_one_comes_near():
@@ -119,9 +123,7 @@ def _far_object(ctx, state, problem, reach) -> int | None:
         if i == problem.obj or any(i in b for b in reach.blocker_sets):
             continue
         for poses in (state.poses, state.poses + np.eye(len(ctx.names), 3)[i] * 0.03):
-            if screens_module.discs_touch_reach(*screens_module.object_discs(ctx, poses, np.array([i])), reach.discs)[
-                0
-            ]:
+            if screens_module.discs_touch_reach(*ctx.bounding_discs(poses, np.array([i])), reach.discs)[0]:
                 break
         else:
             return i

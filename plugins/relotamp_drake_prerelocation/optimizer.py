@@ -232,19 +232,13 @@ class DrakePrerelocation(PrerelocationOptimizer):
                     radii=np.array([disc_r] * len(disc_c) + [obj_r]) + m,
                 )
             )
-        centres, radii = [], []
-        for i in range(len(ctx.names)):
-            c, r = ctx.polygons[i].bounding_circle
-            th = state.poses[i][2]
-            rot = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
-            centres.append(state.poses[i][:2] + rot @ np.asarray(c))
-            radii.append(r)
+        centres, radii = ctx.bounding_discs(state.poses)
         geo = _Geometry(
             box=box,
             room=(xmin + m, ymin + m, xmax - m, ymax - m),
             bodies=bodies,
-            obstacles=np.array(centres).reshape(-1, 2),
-            obstacle_radii=np.array(radii),
+            obstacles=centres,
+            obstacle_radii=radii,
             others=[i for i in range(len(ctx.names)) if i != obj],
         )
         self._geometry_key, self._geometry = key, geo

@@ -208,6 +208,19 @@ class PlanningContext:
             self._vertex_memo[key] = cached
         return cached
 
+    def bounding_discs(self, poses: np.ndarray, rows: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Bounding-disc centres (n, 2) and radii (n,) of objects `rows` (default: all) at
+        `poses` (m, 3): the discs the optimisers' clearance constraints and reaches use."""
+        rows = np.arange(len(self.names)) if rows is None else np.asarray(rows, dtype=int)
+        centres, radii = [], []
+        for i in rows.tolist():
+            c, r = self.polygons[i].bounding_circle
+            th = poses[i, 2]
+            rot = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+            centres.append(poses[i, :2] + rot @ np.asarray(c))
+            radii.append(r)
+        return np.array(centres, dtype=float).reshape(-1, 2), np.array(radii, dtype=float)
+
     def X_RO(self, obj: int, face: int) -> np.ndarray:
         return self.footprint.object_offset_in_robot(self.polygons[obj], face)
 

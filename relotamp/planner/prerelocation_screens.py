@@ -51,18 +51,6 @@ def goal_pose_blocked(ctx: PlanningContext, state: WorldState, problem: Prereloc
     return True
 
 
-def object_discs(ctx: PlanningContext, poses: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Bounding-disc centres (n, 2) and radii (n,) of objects `rows` at `poses` (m, 3)."""
-    centres, radii = [], []
-    for i in rows.tolist():
-        c, r = ctx.polygons[i].bounding_circle
-        th = poses[i, 2]
-        rot = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
-        centres.append(poses[i, :2] + rot @ np.asarray(c))
-        radii.append(r)
-    return np.array(centres).reshape(-1, 2), np.array(radii, dtype=float)
-
-
 def discs_touch_reach(centres: np.ndarray, radii: np.ndarray, reach: np.ndarray) -> np.ndarray:
     """(n,) does each disc (centres (n, 2), radii (n,)) overlap any reach disc (rows x, y, r)?"""
     if len(reach) == 0 or len(centres) == 0:
@@ -110,9 +98,9 @@ class FailureMemo:
             if moved.size == 0:
                 return failure
             discs = failure.reach.discs
-            if discs_touch_reach(*object_discs(ctx, failure.poses, moved), discs).any():
+            if discs_touch_reach(*ctx.bounding_discs(failure.poses, moved), discs).any():
                 continue
-            if discs_touch_reach(*object_discs(ctx, state.poses, moved), discs).any():
+            if discs_touch_reach(*ctx.bounding_discs(state.poses, moved), discs).any():
                 continue
             gone = set(moved.tolist())
             if all(set(blockers) - gone for blockers in failure.reach.blocker_sets):

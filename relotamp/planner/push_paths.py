@@ -41,7 +41,7 @@ class PushBatch:
         return self.inside & ~hits.any(axis=1)
 
 
-def push_reach(ctx: PlanningContext, obj: int, face: int) -> float:
+def _reach(ctx: PlanningContext, obj: int, face: int) -> float:
     """Farthest point of the robot and its carried object from the rear axle."""
     X_RO = ctx.X_RO(obj, face)
     c, s = np.cos(X_RO[2]), np.sin(X_RO[2])
@@ -99,7 +99,7 @@ def evaluate_pushes(
             ins, blk = ctx.sweep(samples[sel], state, objs, face)
             inside[rows[sel]] = ins
             blocked[rows[sel]] = blk
-            r = push_reach(ctx, int(objs[0]), face)
+            r = _reach(ctx, int(objs[0]), face)
             xy = samples[sel, :, :2]
             box[rows[sel]] = np.concatenate([xy.min(axis=1) - r, xy.max(axis=1) + r], axis=1)
     return PushBatch(batch.length, batch.word, batch.segments, inside, blocked, box)
