@@ -219,8 +219,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
         m = ctx.margin
         R = poly.circumradius + m
         box = (np.array([xmin + R, ymin + R, -np.inf]), np.array([xmax - R, ymax - R, np.inf]))
-        fp = ctx.footprint
-        disc_c, disc_r = robot_discs(fp.rear, fp.front, fp.width)
+        disc_c, disc_r = _robot_cover(ctx)
         obj_c, obj_r = poly.bounding_circle
         bodies = []
         for face in range(poly.num_faces):
@@ -229,7 +228,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
                 Body(
                     points=np.concatenate([ctx.robot_vertices, carried_points(X_RO, poly.vertices)]),
                     discs=np.concatenate([disc_c, carried_points(X_RO, np.asarray(obj_c)[None])]),
-                    radii=np.array([disc_r] * len(disc_c) + [obj_r]) + m,
+                    radii=np.concatenate([disc_r, [obj_r + m]]),
                 )
             )
         centres, radii = ctx.bounding_discs(state.poses)
@@ -442,20 +441,22 @@ class DrakePrerelocation(PrerelocationOptimizer):
         bounds = departure_face_bounds(ctx, problem) if np.isfinite(cap) else {}
         later = [b for b in faces if round(bounds.get(b, -np.inf), 9) > round(cap, 9)]
         done: dict[int, _FaceWork] = {}
-        timed_out = False
-        for b in faces:
-            if b not in later and not timed_out:
+
+        def run(chosen: list[int]) -> bool:
+            """Optimise the faces `chosen` (until the deadline); True if it cut them short."""
+            for b in chosen:
                 done[b] = self._face(program, ctx, state, problem, geo, b, deadline)
-                timed_out = done[b].timed_out
+                if done[b].timed_out:
+                    return True
+            return False
+
+        timed_out = run([b for b in faces if b not in later])
         runs, cands, probed = _joined(done, faces)
         results, blockers, approached = self._verified(ctx, state, problem, cands, runs)
         capped = False
         if later and not timed_out:
             if results and round(results[0].cost, 9) <= round(cap, 9):
-                for b in later:  # a prerelocation within the cap: the full answer, as `solve`
-                    if not timed_out:
-                        done[b] = self._face(program, ctx, state, problem, geo, b, deadline)
-                        timed_out = done[b].timed_out
+                timed_out = run(later)  # a prerelocation within the cap: the full answer, as `solve`
                 runs, cands, probed = _joined(done, faces)
                 results, blockers, approached = self._verified(ctx, state, problem, cands, runs)
             else:
