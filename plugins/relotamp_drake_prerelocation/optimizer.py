@@ -429,9 +429,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
             self._options = program.solver_options(self.solver, self.max_iterations, self.solver_options)
         self._deadline = deadline
         j, k, g = problem.obj, problem.start_face, problem.goal_face
-        K = ctx.polygons[j].num_faces
-        pairs = set(ctx.goal_face_pairs(j))
-        faces = [b for b in range(K) if b != k and (b, g) in pairs]
+        faces = ctx.departure_faces(j, k, g)
         if not faces:
             return self._fail("no other face can push the object into its goal", t0)
         geo = self._geometry_of(ctx, state, j)

@@ -255,6 +255,11 @@ class PlanningContext:
             self._goal_pairs_memo[obj] = pairs
         return list(pairs)
 
+    def departure_faces(self, obj: int, start_face: int, goal_face: int) -> list[int]:
+        """The faces b != `start_face` from which a push leaves object `obj` at its goal with
+        the robot at goal pushing pose `goal_face`: a prerelocation's possible P2 faces."""
+        return [b for b, l_face in self.goal_face_pairs(obj) if l_face == goal_face and b != start_face]
+
     # --- collision ------------------------------------------------------------------------
     def checker(self, state: WorldState) -> SweepChecker:
         """The exact checker of `state`: every object is an obstacle (memoised per state)."""

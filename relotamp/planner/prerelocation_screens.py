@@ -40,7 +40,7 @@ def goal_pose_blocked(ctx: PlanningContext, state: WorldState, problem: Prereloc
     the object on any departure face b != start face that leaves it at its goal, leaves the
     room or touches another object of `state` (the exact check's rule, at rest)."""
     j, k, g = problem.obj, problem.start_face, problem.goal_face
-    faces = [b for b, l_face in ctx.goal_face_pairs(j) if l_face == g and b != k]
+    faces = ctx.departure_faces(j, k, g)
     if not faces:
         return True
     end = np.asarray(problem.goal_pose, dtype=float)[None, None, :]
