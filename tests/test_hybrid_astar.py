@@ -384,3 +384,28 @@ def test_property_paths_obey_the_contract(start, goal):
             "expansion budget (600) exhausted",
             "no path exists in the search space",
         )
+
+
+def test_context_transit_answers_as_the_full_search():
+    """The context tries the forward search with a small budget before probing the goal
+    and running the full search: its answers (paths, failures) must be the full search's
+    own, on the pushing poses of a dense generated room."""
+    import numpy as np
+
+    from relotamp.task.loader import load_task
+    from relotamp.testing.scenes import context
+
+    task = load_task("scenario:layouts-m13#3")
+    ctx = context(task, method="relopush-b", keep_preset_optimizer=True)
+    state = ctx.start_state
+    goals = np.concatenate([ctx.pushing_poses(j, state.poses[j]) for j in range(0, len(task.objects), 3)])
+    solved = 0
+    for goal in goals:
+        if not ctx.approachable(goal[None], state)[0]:
+            continue
+        got = ctx.transit(state.robot, goal, state)
+        full = ctx.transit_planner.plan(ctx.transit_query(state.robot, goal, state), deadline=ctx.deadline)
+        assert got.success == full.success
+        assert got.pieces == full.pieces
+        solved += got.success
+    assert solved >= 5  # the room leaves most pushing poses reachable

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import functools
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -364,8 +364,6 @@ class PlanningContext:
         gears flipped).  When it runs out of states, the goal sits in a pocket the robot
         cannot get into (e.g. a pushing pose with a wall right behind the robot); saying so
         at once saves the forward search its whole budget.  None when inconclusive."""
-        from dataclasses import replace
-
         probe = self.transit_planner.plan(
             replace(query, start=query.goal, goal=query.start, expansion_budget=self.PROBE_EXPANSIONS),
             deadline=self.deadline,
@@ -395,8 +393,9 @@ class PlanningContext:
             self._transit_memo[key] = result  # not time-outs: those may succeed with more time
         return result
 
-    def _plan_transit(self, start: np.ndarray, goal: np.ndarray, state: WorldState) -> TransitResult:
-        query = TransitQuery(
+    def transit_query(self, start: np.ndarray, goal: np.ndarray, state: WorldState) -> TransitQuery:
+        """The transit planner's query for driving from `start` to `goal` in `state`."""
+        return TransitQuery(
             start=np.asarray(start, float),
             goal=np.asarray(goal, float),
             radius=self.rho_transit,
@@ -406,6 +405,18 @@ class PlanningContext:
             obstacle_polygons=self.obstacle_vertices(state),
             footprint=(self.footprint.rear, self.footprint.front, self.footprint.width),
         )
+
+    def _plan_transit(self, start: np.ndarray, goal: np.ndarray, state: WorldState) -> TransitResult:
+        query = self.transit_query(start, goal, state)
+        # Most queries are solved within the probe's budget: try the forward search with it
+        # first.  A budget only stops a search early, so an answer found within it is the
+        # full search's own (the same plans); only when the budget runs out is the goal
+        # probed and the full search run.
+        quick = self.transit_planner.plan(
+            replace(query, expansion_budget=self.PROBE_EXPANSIONS), deadline=self.deadline
+        )
+        if quick.success or quick.expansions < self.PROBE_EXPANSIONS:  # solved, or not by budget
+            return quick
         result = self._enclosed_probe(query)
         if result is None:
             result = self.transit_planner.plan(query, deadline=self.deadline)
