@@ -52,6 +52,11 @@ def relotamp_register_executors(registry):
 
 
 @hookspec
+def relotamp_register_controllers(registry):
+    """Register `Controller` implementations (path trackers for the simulator and the car)."""
+
+
+@hookspec
 def relotamp_register_viewers(registry):
     """Register `Viewer` implementations (showing tasks and plans)."""
 
@@ -80,6 +85,7 @@ KIND_HOOKS: dict[str, str] = {
     "sequencer": "relotamp_register_sequencers",
     "simulator": "relotamp_register_simulators",
     "executor": "relotamp_register_executors",
+    "controller": "relotamp_register_controllers",
     "viewer": "relotamp_register_viewers",
     "task_loader": "relotamp_register_task_loaders",
     "bench_runner": "relotamp_register_bench_runners",

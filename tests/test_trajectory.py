@@ -120,9 +120,9 @@ def test_bad_spacing():
 def test_csv_text():
     task, plan = correct_plan()
     text = trajectory_csv(plan)
-    assert text.splitlines()[0] == "s,x,y,theta,gear,pushing"
+    assert text.splitlines()[0] == "s,x,y,theta,gear,pushing,t,v,steering"
     header, cols, pushing = read_csv(text)
-    assert tuple(header) == CSV_HEADER
+    assert tuple(header[:6]) == CSV_HEADER  # the timed columns come after the original six
     assert (cols["s"][0], cols["x"][0], cols["y"][0], cols["theta"][0]) == pytest.approx((0.0, 2.0, 0.8, HALF_PI))
     assert set(cols["gear"]) == {1.0}
     assert pushing[0] == "" and pushing[-1] == "A"
@@ -155,7 +155,7 @@ def test_export_command_writes_and_refuses_to_overwrite(tmp_path):
     assert again.exit_code == 2 and "--force" in again.stderr
     assert csv_path.read_text() == "keep me"
     forced = runner.invoke(app(), ["export", str(plan_path), "--trajectory", str(csv_path), "--force"])
-    assert forced.exit_code == 0 and csv_path.read_text().startswith("s,x,y,theta,gear,pushing\n")
+    assert forced.exit_code == 0 and csv_path.read_text().startswith("s,x,y,theta,gear,pushing,t,v,steering\n")
 
     nothing = runner.invoke(app(), ["export", str(plan_path)])
     assert nothing.exit_code == 2 and "--trajectory" in nothing.stderr

@@ -37,7 +37,9 @@ def plan(
     budget: float | None = typer.Option(None, "--budget", help="wall-clock budget in seconds"),
     seed: int | None = typer.Option(None, "--seed", help="random seed"),
     output: Path | None = typer.Option(None, "-o", "--output", help="write the plan (JSON)"),
-    trajectory: Path | None = typer.Option(None, "--trajectory", help="write the robot trajectory (CSV)"),
+    trajectory: Path | None = typer.Option(
+        None, "--trajectory", help="write the timed robot trajectory (CSV: s,x,y,theta,gear,pushing,t,v,steering)"
+    ),
     html: Path | None = typer.Option(None, "--html", help="write a self-contained HTML view of the plan"),
     viewer: str = typer.Option("meshcat", "--viewer", help="viewer plugin for --html"),
     optimizer: str | None = typer.Option(None, "--optimizer", help="override the prerelocation optimiser"),
@@ -115,7 +117,7 @@ def plan(
         out.print(f"plan written to {output}")
     if trajectory is not None:
         trajectory.parent.mkdir(parents=True, exist_ok=True)
-        trajectory.write_text(trajectory_csv(p), encoding="utf-8")
+        trajectory.write_text(trajectory_csv(p, robot=task.robot), encoding="utf-8")
         out.print(f"trajectory written to {trajectory}")
     if html is not None:
         the_viewer.export_html(task, p, html, overwrite=True)

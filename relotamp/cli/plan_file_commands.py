@@ -68,27 +68,51 @@ def export(
         None,
         "--trajectory",
         "-t",
-        help="write the rear-axle trajectory as CSV: s,x,y,theta,gear,pushing",
+        help="write the timed rear-axle trajectory as CSV: s,x,y,theta,gear,pushing,t,v,steering",
+    ),
+    task: str | None = typer.Option(
+        None,
+        "--task",
+        help="the plan's task (YAML/JSON or FILE.txt#N), for the robot's speed and steering limits; "
+        "default: the default robot's limits",
     ),
     spacing: float = typer.Option(0.01, "--spacing", help="largest travel between rows (m)"),
     force: bool = typer.Option(False, "--force", help="overwrite an existing output file"),
 ) -> None:
-    """Export a plan's robot trajectory (sampled every <= 1 cm of travel by default)."""
+    """Export a plan's timed robot trajectory (sampled every <= 1 cm of travel by default).
+
+    A plan file records its task's hash, not the task itself, so the speed profile uses
+    the limits of the robot of `--task` (which must be the plan's task) or, without it,
+    the default robot's, and says so.
+    """
     from relotamp.plan.io import load_plan
-    from relotamp.plan.trajectory import sample_plan
+    from relotamp.plan.model import task_hash
+    from relotamp.plan.timing import time_plan
+    from relotamp.task.loader import load_task
+    from relotamp.task.model import Robot
 
     if trajectory is None:
         raise InputError("nothing to export; give --trajectory FILE.csv")
     _positive("--spacing", spacing)
     if trajectory.exists() and not force:  # fail before the work
         raise InputError(f"{trajectory} exists; pass --force to overwrite it")
+    the_plan = load_plan(plan)
+    if task is not None:
+        the_task = load_task(task)
+        if the_plan.meta.task_hash != task_hash(the_task):
+            raise InputError(f"{plan} was made for another task than {task} (its task_hash does not match)")
+        robot, limits_from = the_task.robot, f"the robot of {task}"
+    else:
+        robot, limits_from = Robot(), "the default robot (no --task given)"
     try:
-        samples = sample_plan(load_plan(plan), spacing)
+        timed = time_plan(the_plan, robot, spacing)
     except ValueError as exc:  # e.g. a corrupt piece length too long to sample
         raise InputError(f"{plan}: {exc}") from None
-    write_new_file(trajectory, samples.to_csv(), force)
+    write_new_file(trajectory, timed.to_csv(), force)
     out.print(
-        f"wrote {len(samples)} rows ({samples.length:.3f} m of travel) to {trajectory}",
+        f"wrote {len(timed)} rows ({timed.length:.3f} m of travel, {timed.duration:.2f} s) to {trajectory}; "
+        f"speed limits of {limits_from}",
         markup=False,
         highlight=False,
+        soft_wrap=True,
     )

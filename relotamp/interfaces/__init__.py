@@ -2,6 +2,7 @@
 
 from relotamp.interfaces.bench_runner import BenchRunner, RunSpec
 from relotamp.interfaces.clearing import ClearingResult, ObstacleClearing
+from relotamp.interfaces.controller import CarLimits, CarState, Controller, DriveCommand, Tracker
 from relotamp.interfaces.executor import Executor
 from relotamp.interfaces.motion_primitive import MotionPrimitive, PathBatch
 from relotamp.interfaces.prerelocation import (
@@ -26,6 +27,7 @@ KIND_INTERFACES = {
     "sequencer": Sequencer,
     "simulator": Simulator,
     "executor": Executor,
+    "controller": Controller,
     "viewer": Viewer,
     "task_loader": TaskLoader,
     "bench_runner": BenchRunner,
@@ -33,7 +35,11 @@ KIND_INTERFACES = {
 
 __all__ = [
     "BenchRunner",
+    "CarLimits",
+    "CarState",
     "ClearingResult",
+    "Controller",
+    "DriveCommand",
     "Executor",
     "KIND_INTERFACES",
     "MotionPrimitive",
@@ -49,6 +55,7 @@ __all__ = [
     "SimulationReport",
     "Simulator",
     "TaskLoader",
+    "Tracker",
     "TransitPlanner",
     "TransitQuery",
     "TransitResult",

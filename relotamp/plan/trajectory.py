@@ -264,6 +264,11 @@ def _merge_joins(samples: PlanSamples) -> PlanSamples:
     )
 
 
-def trajectory_csv(plan: Plan, spacing: float = 0.01) -> str:
-    """The CSV export of `relotamp export PLAN --trajectory FILE` (header `CSV_HEADER`)."""
-    return sample_plan(plan, spacing).to_csv()
+def trajectory_csv(plan: Plan, spacing: float = 0.01, robot=None) -> str:
+    """The CSV export of `relotamp plan/export --trajectory FILE`: the six `CSV_HEADER`
+    columns, then t, v, steering of the timed trajectory (`relotamp.plan.timing`) for
+    `robot` (a task's `Robot`; None: the default robot's limits)."""
+    from relotamp.plan.timing import time_plan
+    from relotamp.task.model import Robot
+
+    return time_plan(plan, robot if robot is not None else Robot(), spacing).to_csv()

@@ -109,6 +109,45 @@ class Robot(_Model):
         None, description="steering limit in transit; derives rho_np = wheelbase / tan(limit)"
     )
     start: Pose2 = Field(default_factory=lambda: Pose2(x=0.5, y=0.4, theta=0.0))
+    # Driving limits for timing a plan and tracking it (relotamp.plan.timing, controllers);
+    # the planner ignores them.  Speeds and acceleration are the paper's MuSHR figures.
+    push_speed: float = Field(0.295, gt=0, description="cruise speed while pushing an object (m/s)")
+    transit_speed: float = Field(0.38, gt=0, description="cruise speed without an object (m/s)")
+    max_acceleration: float = Field(
+        0.73, gt=0, description="longitudinal acceleration and braking limit of the speed profile (m/s^2)"
+    )
+    max_steering: float = Field(
+        0.34,
+        gt=0,
+        lt=math.pi / 2,
+        description="physical steering limit a tracker may command (rad); MuSHR's is 0.34, above "
+        "atan(wheelbase / rho_np) = 0.26 so that a tracker has room to correct",
+    )
+    max_steering_rate: float = Field(
+        2.0,
+        gt=0,
+        description="steering servo rate limit (rad/s); a conservative figure for a hobby steering "
+        "servo (0.1-0.2 s per 60 deg at the horn, less at the wheels): lock to lock in 0.34 s",
+    )
+
+    @field_validator("push_speed", "transit_speed", "max_acceleration", "max_steering", "max_steering_rate")
+    @classmethod
+    def _finite_limit(cls, v: float) -> float:
+        if not math.isfinite(v):
+            raise ValueError("must be a finite number")
+        return v
+
+    def car_limits(self):
+        """The `CarLimits` a controller tracks with (speed limit: the larger cruise speed)."""
+        from relotamp.interfaces.controller import CarLimits
+
+        return CarLimits(
+            wheelbase=self.wheelbase,
+            max_steering=self.max_steering,
+            max_steering_rate=self.max_steering_rate,
+            max_speed=max(self.push_speed, self.transit_speed),
+            max_acceleration=self.max_acceleration,
+        )
 
     @model_validator(mode="after")
     def _radii(self) -> Robot:

@@ -1,0 +1,1 @@
+"""Built-in controllers: pure pursuit and a sampling MPC, both on `relotamp.plan.tracking`."""
