@@ -26,6 +26,7 @@ from collections.abc import Callable, Mapping
 from functools import partial
 from typing import Any
 
+from relotamp.testing.controller_checks import CONTROLLER_CHECKS
 from relotamp.testing.optimizer_checks import OPTIMIZER_CHECKS, OPTIMIZER_GRACE
 from relotamp.testing.sequencer_checks import SEQUENCER_CHECKS, SEQUENCER_GRACE
 from relotamp.testing.verify import plan_from_outcome, prerelocation_problems
@@ -33,7 +34,7 @@ from relotamp.testing.verify import plan_from_outcome, prerelocation_problems
 Check = tuple[str, Callable[[], None]]
 
 #: the kinds the kit has checks for -> their check table
-CHECKED_KINDS = {"optimizer": OPTIMIZER_CHECKS, "sequencer": SEQUENCER_CHECKS}
+CHECKED_KINDS = {"optimizer": OPTIMIZER_CHECKS, "sequencer": SEQUENCER_CHECKS, "controller": CONTROLLER_CHECKS}
 
 
 def _bind(table, factory: Callable[[], Any], registry=None, skip=()) -> list[Check]:
@@ -59,6 +60,12 @@ def optimizer_checks(factory: Callable[[], Any], *, registry=None, skip=()) -> l
 def sequencer_checks(factory: Callable[[], Any], *, registry=None, skip=()) -> list[Check]:
     """The sequencer checks as (check_name, callable) pairs (see `optimizer_checks`)."""
     return _bind(SEQUENCER_CHECKS, factory, registry, skip)
+
+
+def controller_checks(factory: Callable[[], Any], *, registry=None, skip=()) -> list[Check]:
+    """The controller checks as (check_name, callable) pairs (see `optimizer_checks`); they
+    drive a kinematic bicycle closed loop and need no other component."""
+    return _bind(CONTROLLER_CHECKS, factory, registry, skip)
 
 
 def _run_all(kind: str, checks: list[Check], label: str) -> None:
@@ -87,6 +94,11 @@ def check_optimizer(factory: Callable[[], Any], *, registry=None, skip=()) -> No
 def check_sequencer(factory: Callable[[], Any], *, registry=None, skip=()) -> None:
     """Run every sequencer check; raises one AssertionError naming each failed check."""
     _run_all("sequencer", sequencer_checks(factory, registry=registry, skip=skip), _label(factory))
+
+
+def check_controller(factory: Callable[[], Any], *, registry=None, skip=()) -> None:
+    """Run every controller check; raises one AssertionError naming each failed check."""
+    _run_all("controller", controller_checks(factory, registry=registry, skip=skip), _label(factory))
 
 
 def _parametrize(make, factories, argname: str, registry, skip, expected_failures):
@@ -135,8 +147,20 @@ def parametrize_sequencer_checks(
     return _parametrize(sequencer_checks, factories, argname, registry, skip, expected_failures)
 
 
+def parametrize_controller_checks(
+    factories: Mapping[str, Callable[[], Any]],
+    *,
+    argname: str = "check",
+    registry=None,
+    skip=(),
+    expected_failures: Mapping[str, Mapping[str, str]] | None = None,
+):
+    """`parametrize_optimizer_checks` for controllers."""
+    return _parametrize(controller_checks, factories, argname, registry, skip, expected_failures)
+
+
 def check_registered(kind: str, name: str, *, registry=None, skip=(), **options: Any) -> None:
-    """Run the checks of `kind` ("optimizer" or "sequencer") on the registered component
+    """Run the checks of `kind` ("optimizer", "sequencer" or "controller") on the registered component
     `name`, built with `options` as its constructor keyword arguments."""
     if kind not in CHECKED_KINDS:
         raise ValueError(f"no conformance checks for kind {kind!r}; checked kinds: {', '.join(CHECKED_KINDS)}")
@@ -152,14 +176,18 @@ def check_registered(kind: str, name: str, *, registry=None, skip=(), **options:
 
 __all__ = [
     "CHECKED_KINDS",
+    "CONTROLLER_CHECKS",
     "OPTIMIZER_CHECKS",
     "OPTIMIZER_GRACE",
     "SEQUENCER_CHECKS",
     "SEQUENCER_GRACE",
+    "check_controller",
     "check_optimizer",
     "check_registered",
     "check_sequencer",
+    "controller_checks",
     "optimizer_checks",
+    "parametrize_controller_checks",
     "parametrize_optimizer_checks",
     "parametrize_sequencer_checks",
     "plan_from_outcome",
