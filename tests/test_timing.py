@@ -248,3 +248,18 @@ def test_export_uses_the_task_robot_or_says_it_uses_the_default(tmp_path, real):
     result = run_cli("export", str(plan_path), "-t", str(tmp_path / "c.csv"), "--task", str(other))
     assert result.exit_code == 2 and "another task" in result.output
     assert not (tmp_path / "c.csv").exists()
+
+
+def test_driving_limits_leave_the_task_hash_alone():
+    """Plans made before the driving limits existed still match their task."""
+    from relotamp.plan.io import load_plan
+    from relotamp.plan.model import task_hash
+    from relotamp.plan.verifier import verify_plan
+
+    task = load_task(ROOM)
+    old = load_plan(DATA / "plans" / "old_needs_prerelocation.json")
+    assert verify_plan(task, old).ok
+    slower = task.model_copy(update={"robot": task.robot.model_copy(update={"push_speed": 0.1, "max_steering": 0.3})})
+    assert task_hash(slower) == task_hash(task)
+    moved = task.model_copy(update={"robot": task.robot.model_copy(update={"wheelbase": 0.3})})
+    assert task_hash(moved) != task_hash(task)

@@ -199,11 +199,17 @@ def task_hash(task) -> str:
     """Stable hash of the problem a task poses (room, robot, objects, goals, assignment).
 
     The name and the planner settings are left out, so a plan stays valid for the same
-    problem planned with another budget or seed."""
+    problem planned with another budget or seed; so are the robot's driving limits
+    (`Robot.DRIVING_FIELDS`: speeds, acceleration, steering limit and rate), which time and
+    track a plan but do not change it, so plans made before those fields existed still
+    match their task."""
     import hashlib
     import json
 
-    data = task.model_dump(mode="json", exclude={"name", "planner"})
+    from relotamp.task.model import Robot
+
+    exclude = {"name": True, "planner": True, "robot": set(Robot.DRIVING_FIELDS)}
+    data = task.model_dump(mode="json", exclude=exclude)
     data["assignment"] = task.resolved_assignment()
     canonical = json.dumps(data, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canonical.encode()).hexdigest()

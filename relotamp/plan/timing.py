@@ -272,6 +272,7 @@ def time_plan(plan: Plan, robot, spacing: float = 0.01) -> TimedTrajectory:
     stop = _stop_rows(plan, samples)
     cap[stop] = 0.0
     speed = speed_profile(s, cap, acc)
+    speed[stop] = 0.0  # exactly, not a rounding residue of the passes
 
     ds = np.diff(s)
     vsum = speed[:-1] + speed[1:]
@@ -283,7 +284,7 @@ def time_plan(plan: Plan, robot, spacing: float = 0.01) -> TimedTrajectory:
     curvature = _row_curvature(plan, samples)
     steering = np.arctan(wheelbase * curvature)
     gear = samples.gear.copy()
-    v = gear.astype(float) * speed  # the gear reaching a row; v = 0 where it changes
+    v = gear.astype(float) * speed + 0.0  # the gear reaching a row; + 0.0: no -0.0 at stops
     return TimedTrajectory(
         t=t,
         s=s,

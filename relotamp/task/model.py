@@ -9,7 +9,7 @@ field path and line.
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
@@ -130,7 +130,17 @@ class Robot(_Model):
         "servo (0.1-0.2 s per 60 deg at the horn, less at the wheels): lock to lock in 0.34 s",
     )
 
-    @field_validator("push_speed", "transit_speed", "max_acceleration", "max_steering", "max_steering_rate")
+    #: the driving limits: they time and track a plan, but the planner ignores them (and so
+    #: does the task hash, `relotamp.plan.model.task_hash`)
+    DRIVING_FIELDS: ClassVar[tuple[str, ...]] = (
+        "push_speed",
+        "transit_speed",
+        "max_acceleration",
+        "max_steering",
+        "max_steering_rate",
+    )
+
+    @field_validator(*DRIVING_FIELDS)
     @classmethod
     def _finite_limit(cls, v: float) -> float:
         if not math.isfinite(v):

@@ -14,7 +14,9 @@ is a callable with no arguments that builds a fresh component (a class, a
 
     check_registered("optimizer", "my-opt")     # the component as installed, from the registry
 
-Each check builds its own small rooms in code (`relotamp.testing.scenes`, at most
+    check_controller(MyController)              # closed loop with the kinematic bicycle
+
+Each optimiser and sequencer check builds its own small rooms in code (`relotamp.testing.scenes`, at most
 4 x 5.2 m, 0.15 m squares) and plans with the other components of the `relopush-b`
 preset from the installed registry.  pytest is imported only by the `parametrize_*`
 helpers.
