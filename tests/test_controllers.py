@@ -227,6 +227,8 @@ def test_tracker_finishes_each_run_before_the_next():
         ("sampling-mpc", {"horizon": 1}),
         ("sampling-mpc", {"step": -0.1}),
         ("sampling-mpc", {"w_steering": -1.0}),
+        ("sampling-mpc", {"stop_speed": 0.0}),
+        ("pure-pursuit", {"end_tolerance": math.inf}),
     ],
 )
 def test_bad_options_are_rejected(name, options):

@@ -9,7 +9,7 @@ import numpy as np
 from relotamp.geometry.se2 import FloatArray
 from relotamp.interfaces.controller import CarLimits, CarState, Controller, Tracker
 from relotamp.plan.timing import TimedTrajectory
-from relotamp.plan.tracking import RunTracker
+from relotamp.plan.tracking import RunTracker, run_options
 
 
 def pursuit_steering(pose: FloatArray, target: FloatArray, gear: int, wheelbase: float) -> float:
@@ -44,9 +44,18 @@ class PurePursuitTracker(RunTracker):
 
 class PurePursuit(Controller):
     """Pure pursuit with a speed-scaled look-ahead `max(lookahead_min, lookahead_gain * |v|)`
-    (m, s) on the current motion run; past a run's end it pursues the end heading's line."""
+    (m, s) on the current motion run; past a run's end it pursues the end heading's line.
 
-    def __init__(self, lookahead_min: float = 0.15, lookahead_gain: float = 0.5, end_tolerance: float = 0.005):
+    `end_tolerance` (m): how close to a run's end the car stops; `stop_speed` (m/s): the
+    measured speed below which the car counts as at rest there (see `RunTracker`)."""
+
+    def __init__(
+        self,
+        lookahead_min: float = 0.15,
+        lookahead_gain: float = 0.5,
+        end_tolerance: float = 0.005,
+        stop_speed: float = 0.01,
+    ):
         for name, value in (("lookahead_min", lookahead_min), ("lookahead_gain", lookahead_gain)):
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be a finite non-negative number, got {value}")
@@ -54,7 +63,7 @@ class PurePursuit(Controller):
             raise ValueError(f"lookahead_min must be positive, got {lookahead_min}")
         self.lookahead_min = float(lookahead_min)
         self.lookahead_gain = float(lookahead_gain)
-        self.end_tolerance = float(end_tolerance)
+        self.run_options = run_options(end_tolerance, stop_speed)
 
     def start(self, trajectory: TimedTrajectory, limits: CarLimits) -> Tracker:
         return PurePursuitTracker(
@@ -62,5 +71,5 @@ class PurePursuit(Controller):
             limits,
             lookahead_min=self.lookahead_min,
             lookahead_gain=self.lookahead_gain,
-            end_tolerance=self.end_tolerance,
+            **self.run_options,
         )

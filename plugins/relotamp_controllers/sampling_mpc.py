@@ -21,7 +21,7 @@ from relotamp.geometry.bicycle import rollout
 from relotamp.geometry.se2 import FloatArray, wrap_angle
 from relotamp.interfaces.controller import CarLimits, CarState, Controller, Tracker
 from relotamp.plan.timing import TimedTrajectory
-from relotamp.plan.tracking import RunTracker
+from relotamp.plan.tracking import RunTracker, run_options
 
 
 class SamplingMPCTracker(RunTracker):
@@ -64,7 +64,7 @@ class SamplingMPC(Controller):
     """Sampling MPC: 2 x `n_offsets` steering rollouts of `horizon` steps of `step` s.
 
     Weights: `w_position` (1/m^2), `w_heading` (1/rad^2), `w_steering` (1/rad^2) on the
-    sums over the horizon."""
+    sums over the horizon; `end_tolerance` and `stop_speed` as in `PurePursuit`."""
 
     def __init__(
         self,
@@ -75,6 +75,7 @@ class SamplingMPC(Controller):
         w_heading: float = 4.0,
         w_steering: float = 1.0,
         end_tolerance: float = 0.005,
+        stop_speed: float = 0.01,
     ):
         if not (isinstance(horizon, int) and horizon >= 2):
             raise ValueError(f"horizon must be an integer >= 2, got {horizon!r}")
@@ -91,7 +92,7 @@ class SamplingMPC(Controller):
         self.w_position = float(w_position)
         self.w_heading = float(w_heading)
         self.w_steering = float(w_steering)
-        self.end_tolerance = float(end_tolerance)
+        self.run_options = run_options(end_tolerance, stop_speed)
 
     def start(self, trajectory: TimedTrajectory, limits: CarLimits) -> Tracker:
-        return SamplingMPCTracker(trajectory, limits, mpc=self, end_tolerance=self.end_tolerance)
+        return SamplingMPCTracker(trajectory, limits, mpc=self, **self.run_options)

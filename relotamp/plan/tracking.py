@@ -136,6 +136,14 @@ class PathProgress:
         return np.where(np.asarray(s) >= self.s_end, 0.0, st[i])
 
 
+def run_options(end_tolerance: float, stop_speed: float) -> dict[str, float]:
+    """Checked `RunTracker` options of a controller's constructor."""
+    for name, value in (("end_tolerance", end_tolerance), ("stop_speed", stop_speed)):
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be a positive finite number, got {value}")
+    return {"end_tolerance": float(end_tolerance), "stop_speed": float(stop_speed)}
+
+
 class RunTracker(Tracker):
     """A tracker that follows the runs of a trajectory; subclasses choose the steering.
 

@@ -9,11 +9,14 @@ field path and line.
 from __future__ import annotations
 
 import math
-from typing import Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from relotamp.task.angles import Angle
+
+if TYPE_CHECKING:
+    from relotamp.interfaces.controller import CarLimits
 
 SCHEMA_VERSION = 1
 
@@ -147,7 +150,7 @@ class Robot(_Model):
             raise ValueError("must be a finite number")
         return v
 
-    def car_limits(self):
+    def car_limits(self) -> CarLimits:
         """The `CarLimits` a controller tracks with (speed limit: the larger cruise speed)."""
         from relotamp.interfaces.controller import CarLimits
 
