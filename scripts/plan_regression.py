@@ -29,6 +29,9 @@ TASKS = [
     "scenario:relopush-8o#0",
 ]
 METHODS = ["plrs-push", "relopush", "relopush-b", "relopush-bo", "relopush-boss"]
+#: plRS-Push tries random orders until its budget ends on the dense rooms: where it ends
+#: depends on the machine's speed, so it is compared only where it finishes
+PLRS_TASKS = {"tests/data/rooms/blocked_push.yaml", "tests/data/rooms/greedy_dead_end.yaml", "scenario:relopush-5o#0"}
 BUDGET = 120.0
 
 
@@ -59,6 +62,8 @@ def run() -> dict[str, dict]:
     for spec in TASKS:
         task = load_task(spec)
         for method in METHODS:
+            if method == "plrs-push" and spec not in PLRS_TASKS:
+                continue
             t0 = time.process_time()
             result = plan_task(task, method=method, budget=BUDGET, seed=0)
             key = f"{spec} {method}"

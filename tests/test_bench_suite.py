@@ -33,7 +33,7 @@ BAD_PLUGIN = """
 import os, signal, subprocess, time
 from relotamp.hookspecs import hookimpl
 from relotamp.interfaces.sequencer import Sequencer
-from relotamp.planner.presets import MethodPreset
+from relotamp.interfaces.method import MethodPreset
 
 class Hang(Sequencer):
     def run(self, ctx):

@@ -8,10 +8,10 @@ import pytest
 from conftest import DATA
 
 from relotamp.plan.verifier import verify_plan
+from relotamp.planner.candidates import Candidate
 from relotamp.planner.conflicts import has_candidate, sealing_placement
 from relotamp.planner.context import Stats
 from relotamp.planner.planner import build_context, plan_task
-from relotamp.planner.search import Candidate
 from relotamp.task.loader import load_task
 
 
@@ -33,8 +33,8 @@ def _toy_dfs(monkeypatch, n, cands, forward_check=False, backjump=False, blames=
     None), given the placements in order and the culprits already learned for `stranded`."""
     import relotamp_sequencers.dfs as dfs
 
-    from relotamp.planner.search import Step
-    from relotamp.planner.state import WorldState
+    from relotamp.interfaces.state import WorldState
+    from relotamp.planner.realisation import Step
 
     def state(done):
         return WorldState(np.zeros((n, 3)), np.zeros(3), tuple(i in done for i in range(n)))
@@ -65,7 +65,8 @@ def _toy_dfs(monkeypatch, n, cands, forward_check=False, backjump=False, blames=
     monkeypatch.setattr(dfs, "sealing_placement", sealing)
     seq = dfs.DepthFirstSequencer(forward_check=forward_check, backjump=backjump)
     ctx = Ctx()
-    return seq.run(ctx), ctx.stats, seq
+    out = seq.run(ctx)
+    return out, ctx.stats, out.trace
 
 
 def _seals_off(done):
@@ -87,7 +88,7 @@ def test_forward_check_defers_a_candidate_that_leaves_an_object_without_candidat
     assert plain.actions[0] == "place 1" and plain_stats.backtracks >= 1
     # the forward check puts 0 off at the root and takes the next candidate at once
     assert checked.actions == ["place 1", "place 2", "place 0"] and checked_stats.backtracks == 0
-    assert seq.deferred == 2  # 0 at the root, then 0 again after 1 (it would seal off 2)
+    assert seq["deferred"] == 2  # 0 at the root, then 0 again after 1 (it would seal off 2)
 
 
 def test_forward_check_still_searches_the_deferred_candidates(monkeypatch):
@@ -100,7 +101,7 @@ def test_forward_check_still_searches_the_deferred_candidates(monkeypatch):
         return _Queue([Candidate(0, 0, 0, 1.0)] if not done else [], [0, 1])
 
     out, _, seq = _toy_dfs(monkeypatch, 2, cands, forward_check=True)
-    assert out.success and out.actions == ["place 0", "place 1"] and seq.deferred == 1
+    assert out.success and out.actions == ["place 0", "place 1"] and seq["deferred"] == 1
 
 
 #: objects of the walled-in toy: the last one (W) is walled in by the fillers at the start
@@ -130,7 +131,7 @@ def test_backjump_goes_straight_back_to_the_placement_that_sealed_an_object(monk
     # backtracking retries every order of the fillers under 0 before it undoes 0
     assert plain_stats.backtracks >= 24  # at least the 4! orders of the four fillers
     # one dead end, one jump to the root, and "W before 0" keeps 0 back from then on
-    assert jumped_stats.backjumps == 1 and seq.before == {(_W, 0)}
+    assert jumped_stats.backjumps == 1 and set(seq["learned_orders"]) == {(_W, 0)}
     assert jumped.actions == [f"place {i}" for i in (1, 2, 3, 4, _W, 0)]
     assert jumped_stats.dfs_nodes <= _N + 5 < plain_stats.dfs_nodes
 
@@ -154,7 +155,7 @@ def test_backjump_still_searches_the_subtree_it_jumped_out_of(monkeypatch):
 
     out, stats, seq = _toy_dfs(monkeypatch, 3, cands, backjump=True, blames=blames)
     assert out.success and out.actions == ["place 0", "place 2", "place 1"]
-    assert stats.backjumps >= 1 and (2, 0) in seq.before
+    assert stats.backjumps >= 1 and (2, 0) in set(seq["learned_orders"])
 
 
 def test_backjump_passes_over_a_culprit_already_learned_to_an_earlier_one(monkeypatch):
@@ -180,13 +181,13 @@ def test_backjump_passes_over_a_culprit_already_learned_to_an_earlier_one(monkey
 
     out, stats, seq = _toy_dfs(monkeypatch, 4, cands, backjump=True, blames=blames)
     assert out.success and out.actions == ["place 1", "place 2", "place 0", "place 3"]
-    assert seq.before == {(2, 3), (2, 0)} and stats.backjumps == 1
+    assert set(seq["learned_orders"]) == {(2, 3), (2, 0)} and stats.backjumps == 1
 
 
 def test_backjump_without_a_culprit_is_chronological_backtracking(monkeypatch):
     plain, plain_stats, _ = _toy_dfs(monkeypatch, _N, _walled_in, forward_check=True)
     blind, blind_stats, seq = _toy_dfs(monkeypatch, _N, _walled_in, forward_check=True, backjump=True)
-    assert blind_stats.backjumps == 0 and seq.before == set()
+    assert blind_stats.backjumps == 0 and set(seq["learned_orders"]) == set()
     assert blind.actions == plain.actions and blind_stats.backtracks == plain_stats.backtracks
 
 

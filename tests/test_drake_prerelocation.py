@@ -21,8 +21,8 @@ from relotamp_sampled_prerelocation.sampler import AxisSampledPrerelocation
 from relotamp.errors import InputError
 from relotamp.interfaces import PrerelocationProblem, integrate_pieces
 from relotamp.plan.verifier import verify_plan
+from relotamp.planner.candidates import Candidate
 from relotamp.planner.planner import build_context, plan_task
-from relotamp.planner.search import Candidate
 from relotamp.task.loader import load_task, task_from_document
 from relotamp.task.model import PlannerSettings
 
@@ -354,7 +354,7 @@ def test_hooks_do_not_import_pydrake():
     assert out.stdout.strip() == "False"
 
 
-# --- lazy prerelocation candidates (relotamp.planner.search) ----------------------------------
+# --- lazy prerelocation candidates (relotamp.planner.candidates) ----------------------------------
 
 
 def _room_of_four():
@@ -369,7 +369,7 @@ def _room_of_four():
 def _eager(ctx, state, graph):
     """The candidates as the search built them before it was lazy: every prerelocation solved,
     then everything sorted."""
-    from relotamp.planner.search import prerelocation_candidates
+    from relotamp.planner.candidates import prerelocation_candidates
 
     out = []
     for j in state.unarranged:
@@ -387,8 +387,8 @@ def _eager(ctx, state, graph):
 
 
 def test_lazy_candidates_are_the_eager_order_with_fewer_optimisations():
+    from relotamp.planner.candidates import candidates
     from relotamp.planner.ptgraph import PTGraph
-    from relotamp.planner.search import candidates
 
     ctx = build_context(_room_of_four(), method="relopush-b")
     state = ctx.start_state
@@ -439,7 +439,7 @@ class _FixedCosts:
 
 
 def test_candidate_queue_never_drops_or_misorders_the_best_prerelocation(room):
-    from relotamp.planner.search import CandidateQueue
+    from relotamp.planner.candidates import CandidateQueue
 
     _, ctx = room
     ctx.stats.optimizer_calls = 0
@@ -487,7 +487,7 @@ class _CappedCosts(_FixedCosts):
 def test_capped_solves_keep_the_queues_order(room):
     """Asked only for a prerelocation that beats the waiting candidate, a problem that has
     none waits after it and is solved in full when its turn comes: the same order."""
-    from relotamp.planner.search import CandidateQueue
+    from relotamp.planner.candidates import CandidateQueue
 
     _, ctx = room
     costs = {(0, 0): 3.0, (0, 1): 1.8, (0, 2): 2.6, (0, 3): 2.0, (1, 0): None, (1, 1): 5.0}
@@ -566,7 +566,7 @@ def test_prerelocation_lower_bound_holds_for_any_intermediate_pose():
 
 
 def test_objects_with_candidates_solves_only_route_less_objects_and_keeps_the_order(room):
-    from relotamp.planner.search import CandidateQueue
+    from relotamp.planner.candidates import CandidateQueue
 
     _, ctx = room
     costs = {(0, 0): 3.0, (0, 1): 1.8, (0, 2): None, (1, 0): None}
@@ -594,7 +594,7 @@ def test_objects_with_candidates_solves_only_route_less_objects_and_keeps_the_or
 
 
 def test_a_prerelocation_witness_that_still_passes_the_exact_check_spares_the_solves(room):
-    from relotamp.planner.search import CandidateQueue, carried_over, solve_prerelocation
+    from relotamp.planner.candidates import CandidateQueue, carried_over, solve_prerelocation
 
     _, ctx = room
     k, g = SOLVABLE[0]

@@ -12,8 +12,8 @@ from relotamp_dubins import hooks
 from relotamp_dubins.primitive import WORD_NAMES, DubinsPrimitive
 
 from relotamp.bench_primitives import benchmark_primitive, format_rows
+from relotamp.geometry.segments import sample_pieces
 from relotamp.interfaces.motion_primitive import MotionPrimitive, PathBatch
-from relotamp.interfaces.segments import sample_pieces
 
 R = 1.43
 TWO_PI = 2.0 * math.pi

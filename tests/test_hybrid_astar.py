@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from relotamp_hybrid_astar import hooks
 from relotamp_hybrid_astar.hybrid_astar import HybridAStar, merge_pieces
 
-from relotamp.interfaces.segments import integrate_pieces, sample_pieces
+from relotamp.geometry.segments import integrate_pieces, sample_pieces
 from relotamp.interfaces.transit_planner import TransitPlanner, TransitQuery, TransitResult
 
 # Robot of DESIGN.md section 3: rear-axle frame, footprint x in [-LB, LF], width W.
@@ -341,7 +341,7 @@ def test_options_are_keyword_only_and_shown():
 
 
 def test_merge_pieces():
-    from relotamp.interfaces.segments import PathPiece
+    from relotamp.geometry.segments import PathPiece
 
     got = merge_pieces(
         [PathPiece(1.0, 1, 0.2), PathPiece(1.0, 1, 0.3), PathPiece(0.0, 1, 0.0), PathPiece(1.0, -1, 0.1)]

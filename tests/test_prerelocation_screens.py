@@ -11,12 +11,12 @@ import pytest
 from conftest import EXAMPLES
 
 from relotamp.interfaces import FailureReach, PrerelocationProblem
+from relotamp.interfaces.state import WorldState
 from relotamp.planner import prerelocation_screens as screens_module
+from relotamp.planner.candidates import prerelocation_problems
 from relotamp.planner.context import PlanningContext
 from relotamp.planner.planner import build_context, plan_task
 from relotamp.planner.prerelocation_screens import FailureMemo, PrerelocationScreens, goal_pose_blocked
-from relotamp.planner.search import prerelocation_problems
-from relotamp.planner.state import WorldState
 from relotamp.task.loader import load_task
 
 

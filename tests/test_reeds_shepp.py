@@ -15,7 +15,7 @@ from relotamp_hybrid_astar.reeds_shepp import (
     reeds_shepp_words,
 )
 
-from relotamp.interfaces.segments import integrate_pieces, sample_pieces
+from relotamp.geometry.segments import integrate_pieces, sample_pieces
 
 RHO = 1.09
 

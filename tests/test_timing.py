@@ -16,8 +16,8 @@ from test_verifier import correct_plan, eight_object_plan, make_plan
 
 from relotamp.geometry.bicycle import BicycleCar, bicycle_step, rollout
 from relotamp.geometry.se2 import wrap_angle
+from relotamp.geometry.segments import integrate_pieces
 from relotamp.interfaces import CarLimits
-from relotamp.interfaces.segments import integrate_pieces
 from relotamp.plan.io import save_plan
 from relotamp.plan.model import PUSH_KINDS
 from relotamp.plan.timing import TIMED_CSV_HEADER, speed_profile, time_plan

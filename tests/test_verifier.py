@@ -14,7 +14,7 @@ from typer.testing import CliRunner
 from relotamp.cli.plan_file_commands import export, verify
 from relotamp.errors import InputError
 from relotamp.geometry import ConvexPolygon, RobotFootprint
-from relotamp.interfaces.segments import integrate_pieces
+from relotamp.geometry.segments import integrate_pieces
 from relotamp.plan.io import load_plan, save_plan
 from relotamp.plan.model import (
     Action,

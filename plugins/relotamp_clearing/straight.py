@@ -6,9 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from relotamp.geometry import SweepChecker
-from relotamp.interfaces import ClearingResult, ObstacleClearing
-from relotamp.planner.context import PlanningContext
-from relotamp.planner.state import WorldState
+from relotamp.interfaces import ClearingResult, ObstacleClearing, PlanningContext, WorldState
 
 
 class StraightLineClearing(ObstacleClearing):

@@ -28,7 +28,7 @@ program is `model`, the local solves `program`):
    function of its data (poses, faces, seed, room, the objects in its constraints), so it
    is memoised: when an object far from these pushes moves, nothing is re-optimised.
 4. **Exact check.**  Every optimum and every seed is checked by the planner's exact sweep
-   (`relotamp.planner.prerelocation_checks`, the same gate as the sampler); only accepted
+   (`relotamp.prerelocation_toolkit`, the same gate as the sampler); only accepted
    ones are returned, cheapest first, the rest as `alternatives`.
 """
 
@@ -40,11 +40,21 @@ from typing import Any
 
 import numpy as np
 
-from relotamp.interfaces import FailureReach, PrerelocationOptimizer, PrerelocationProblem, PrerelocationResult
-from relotamp.planner.context import PlanningContext
-from relotamp.planner.prerelocation_bounds import departure_face_bounds
-from relotamp.planner.prerelocation_checks import arrival_pushes, departure_pushes, departures_approachable
-from relotamp.planner.state import WorldState
+from relotamp.interfaces import (
+    FailureReach,
+    PlanningContext,
+    PrerelocationOptimizer,
+    PrerelocationProblem,
+    PrerelocationResult,
+    PrerelocationStatus,
+    WorldState,
+)
+from relotamp.prerelocation_toolkit import (
+    arrival_pushes,
+    departure_face_bounds,
+    departure_pushes,
+    departures_approachable,
+)
 from relotamp_drake_prerelocation.model import (
     Body,
     Evaluation,
@@ -98,6 +108,20 @@ class _Point:
 
     def key(self) -> tuple[bool, float]:
         return (self.violation > FEASIBLE_TOL, self.violation if self.violation > FEASIBLE_TOL else self.cost)
+
+
+@dataclass
+class _Run:
+    """What one planning run remembers between calls (`ctx.run_state`): the descent memo
+    (a pure function of its key, so it never changes an answer), the geometry of the last
+    (state, object), and the current call's box and deadline."""
+
+    memo_size: int
+    memo: dict[bytes, Descent] = field(default_factory=dict)
+    geometry_key: tuple | None = None
+    geometry: _Geometry | None = None
+    box: tuple[np.ndarray, np.ndarray] | None = None
+    deadline: float = float("inf")
 
 
 @dataclass
@@ -203,17 +227,12 @@ class DrakePrerelocation(PrerelocationOptimizer):
                 program.check_options(self.solver, self._options)
             except (RuntimeError, ValueError, TypeError) as exc:
                 raise ValueError(f"{self.solver} rejected solver_options {self.solver_options}: {exc}") from None
-        self._memo: dict[bytes, Descent] = {}
-        self._geometry_key = None
-        self._geometry: _Geometry | None = None
-        self._box = None
-        self._deadline = float("inf")
 
     # --- the problem's geometry ---------------------------------------------------------
-    def _geometry_of(self, ctx: PlanningContext, state: WorldState, obj: int) -> _Geometry:
-        key = (id(ctx), state.key(), obj)
-        if self._geometry_key == key and self._geometry is not None:
-            return self._geometry
+    def _geometry_of(self, run: _Run, ctx: PlanningContext, state: WorldState, obj: int) -> _Geometry:
+        key = (state.key(), obj)
+        if run.geometry_key == key and run.geometry is not None:
+            return run.geometry
         poly = ctx.polygons[obj]
         xmin, ymin, xmax, ymax = ctx.bounds
         m = ctx.margin
@@ -240,19 +259,20 @@ class DrakePrerelocation(PrerelocationOptimizer):
             obstacle_radii=radii,
             others=[i for i in range(len(ctx.names)) if i != obj],
         )
-        self._geometry_key, self._geometry = key, geo
+        run.geometry_key, run.geometry = key, geo
         return geo
 
     # --- one seeded descent ---------------------------------------------------------------
-    def _points(self, program: PrerelocationProgram, Z: np.ndarray) -> list[_Point]:
+    def _points(self, run: _Run, program: PrerelocationProgram, Z: np.ndarray) -> list[_Point]:
         """True (shortest-path) cost and surrogate constraint violation of many o_pre."""
         Z = np.asarray(Z, dtype=float).reshape(-1, 3)
         c, _, _ = program.shortest(Z)
-        inside = np.all((self._box[0] <= Z) & (self._box[1] >= Z), axis=1)
+        inside = np.all((run.box[0] <= Z) & (run.box[1] >= Z), axis=1)
         return [_Point(Z[i], float(c[i]), program.violation(Z[i]) if inside[i] else np.inf) for i in range(len(Z))]
 
     def _descend(
         self,
+        run: _Run,
         program_module,
         program: PrerelocationProgram,
         z0: np.ndarray,
@@ -264,29 +284,36 @@ class DrakePrerelocation(PrerelocationOptimizer):
         With `relax_key` (BO), descend the cost alone first (no room or clearance rows;
         memoised under that key) and start the constrained descent where that ends.
         `seed_violation`: `program.violation(z0)` when the caller knows it (z0 in the box)."""
-        z = np.clip(np.asarray(z0, dtype=float), self._box[0], self._box[1])
+        z = np.clip(np.asarray(z0, dtype=float), run.box[0], run.box[1])
         if seed_violation is None:
-            best = self._points(program, z)[0]
+            best = self._points(run, program, z)[0]
         else:
             best = _Point(z, float(program.shortest(z[None])[0][0]), seed_violation)
         out = Descent(best.z, best.cost, best.violation, seed_violation=best.violation)
         if relax_key is not None:
-            first = self._memo.get(relax_key)
+            first = run.memo.get(relax_key)
             if first is None:
-                first = self._solves(program_module, program.unconstrained(), z, Descent(z, np.inf, np.inf), None)
+                first = self._solves(run, program_module, program.unconstrained(), z, Descent(z, np.inf, np.inf), None)
                 if first.status != TIMED_OUT:
-                    self._memo[relax_key] = first
+                    run.memo[relax_key] = first
             out.solves, out.evaluations, out.solve_time = first.solves, first.evaluations, first.solve_time
-            z = np.clip(first.z, self._box[0], self._box[1])
-            here = self._points(program, z)[0]
+            z = np.clip(first.z, run.box[0], run.box[1])
+            here = self._points(run, program, z)[0]
             best = min(best, here, key=_Point.key)
         elif best.violation > self.max_seed_violation:
             out.status = "not run: the seed's pushes are too far from feasible"
             return out
-        return self._solves(program_module, program, z, out, best)
+        return self._solves(run, program_module, program, z, out, best)
 
     def _solves(
-        self, program_module, program: PrerelocationProgram, z, out: Descent, best: _Point | None, rounds: int = 0
+        self,
+        run: _Run,
+        program_module,
+        program: PrerelocationProgram,
+        z,
+        out: Descent,
+        best: _Point | None,
+        rounds: int = 0,
     ) -> Descent:
         """The loop of fixed-word solves from z (see `_descend`); `best` is the best point
         so far (None: the unconstrained phase, which keeps the last point)."""
@@ -295,20 +322,20 @@ class DrakePrerelocation(PrerelocationOptimizer):
         seen = set()
         last = z
         for _ in range(rounds or self.max_rounds):
-            if time.monotonic() >= self._deadline:
+            if time.monotonic() >= run.deadline:
                 out.status = TIMED_OUT
                 break
             seen.add(words)
             layout = program.layout(z, words, branch)
             sol = program_module.solve_fixed_words(
-                program, words, branch, layout, z, self._box, self.solver, self._options
+                program, words, branch, layout, z, run.box, self.solver, self._options
             )
             out.solves += 1
             out.evaluations += sol.evaluations
             out.solve_time += sol.wall_time
             out.status, out.exit_code, out.words = sol.status, sol.exit_code, words
             last = sol.z
-            here = self._points(program, sol.z)[0] if best is not None else None
+            here = self._points(run, program, sol.z)[0] if best is not None else None
             if here is not None and here.key() < best.key():
                 best = here
             nxt = None
@@ -316,7 +343,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
                 # a stationary point of this word pair: does an arc at zero want to turn
                 # the other way?
                 e = program.evaluate(sol.z, words, branch, layout)
-                flips = _flips(e, program.bounds(words, layout), sol.z, self._box)
+                flips = _flips(e, program.bounds(words, layout), sol.z, run.box)
                 if flips:
                     nxt = list(words)
                     for i in flips:
@@ -338,7 +365,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
             out.z, out.cost, out.violation = best.z, best.cost, best.violation
         return out
 
-    def _optimise(self, program_module, geo: _Geometry, program: PrerelocationProgram, seed: Seed):
+    def _optimise(self, run: _Run, program_module, geo: _Geometry, program: PrerelocationProgram, seed: Seed):
         """Descents from `seed`, adding the objects the result's pushes overlap (by the
         surrogate discs) as clearance constraints.  Returns the last descent, the number
         of obstacles in its constraints, whether every descent came from the memo, and the
@@ -351,7 +378,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
         # these obstacles (the others' rows are below -NEAR there), if the seed is in the box
         near, seed_violation, walls_violation = full.near_and_violations(seed.z, NEAR)
         active = sorted(others[near].tolist())
-        if seed.kind == "start" or not _in_box(seed.z, self._box):
+        if seed.kind == "start" or not _in_box(seed.z, run.box):
             seed_violation = None
         # everything a descent depends on, so that the memo is a pure function
         base = b"".join(
@@ -376,21 +403,21 @@ class DrakePrerelocation(PrerelocationOptimizer):
         # the points whose pushes were tested against every object (for the reach); a seed
         # that the room alone puts too far from feasible is never run, whatever the objects
         if seed.kind != "start" and seed_violation is None:
-            walls_violation = program.violation(np.clip(seed.z, *self._box))  # judged where it is clipped to
+            walls_violation = program.violation(np.clip(seed.z, *run.box))  # judged where it is clipped to
         walls_only = seed.kind != "start" and walls_violation > self.max_seed_violation
         probed = []  # (point, distance): objects within `distance` of its surrogate discs count
         for round_ in range(self.constraint_rounds):
             prog = program.with_obstacles(geo.obstacles[active], geo.obstacle_radii[active])
             key = base + prog.obstacles.round(9).tobytes() + prog.obstacle_radii.round(9).tobytes()
-            descent = self._memo.get(key)
+            descent = run.memo.get(key)
             if descent is None:
                 cached = False
                 relax = base + b"unconstrained" if seed.kind == "start" else None
-                descent = self._descend(program_module, prog, seed.z, relax, seed_violation)
+                descent = self._descend(run, program_module, prog, seed.z, relax, seed_violation)
                 if descent.status != TIMED_OUT:  # a cut descent may go further with more time
-                    if len(self._memo) >= self.memo_size:
-                        self._memo.clear()
-                    self._memo[key] = descent
+                    if len(run.memo) >= run.memo_size:
+                        run.memo.clear()
+                    run.memo[key] = descent
             if round_ == 0 and not walls_only:
                 # a seed that ran depends on the objects near it; one that did not, only on
                 # those that overlap it (only they can lift its violation over the limit)
@@ -427,34 +454,35 @@ class DrakePrerelocation(PrerelocationOptimizer):
 
         if self._options is None:
             self._options = program.solver_options(self.solver, self.max_iterations, self.solver_options)
-        self._deadline = deadline
+        run = ctx.run_state(self, lambda: _Run(memo_size=self.memo_size))
+        run.deadline = deadline
         j, k, g = problem.obj, problem.start_face, problem.goal_face
         faces = ctx.departure_faces(j, k, g)
         if not faces:
             return self._fail("no other face can push the object into its goal", t0)
-        geo = self._geometry_of(ctx, state, j)
-        self._box = geo.box
+        geo = self._geometry_of(run, ctx, state, j)
+        run.box = geo.box
         if (geo.box[0][:2] > geo.box[1][:2]).any():
             return self._fail("the room is too small for the object", t0)
         bounds = departure_face_bounds(ctx, problem) if np.isfinite(cap) else {}
         later = [b for b in faces if round(bounds.get(b, -np.inf), 9) > round(cap, 9)]
         done: dict[int, _FaceWork] = {}
 
-        def run(chosen: list[int]) -> bool:
+        def optimise_faces(chosen: list[int]) -> bool:
             """Optimise the faces `chosen` (until the deadline); True if it cut them short."""
             for b in chosen:
-                done[b] = self._face(program, ctx, state, problem, geo, b, deadline)
+                done[b] = self._face(run, program, ctx, state, problem, geo, b, deadline)
                 if done[b].timed_out:
                     return True
             return False
 
-        timed_out = run([b for b in faces if b not in later])
+        timed_out = optimise_faces([b for b in faces if b not in later])
         runs, cands, probed = _joined(done, faces)
         results, blockers, approached = self._verified(ctx, state, problem, cands, runs)
         capped = False
         if later and not timed_out:
             if results and round(results[0].cost, 9) <= round(cap, 9):
-                timed_out = run(later)  # a prerelocation within the cap: the full answer, as `solve`
+                timed_out = optimise_faces(later)  # a prerelocation within the cap: the full answer, as `solve`
                 runs, cands, probed = _joined(done, faces)
                 results, blockers, approached = self._verified(ctx, state, problem, cands, runs)
             else:
@@ -488,13 +516,18 @@ class DrakePrerelocation(PrerelocationOptimizer):
                     "no optimised prerelocation passes the exact check (both pushes free, departure face reachable)"
                 )
             reach = None if cut else self._reach(ctx, problem.obj, probed, cands, blockers, approached)
-            return PrerelocationResult(False, reason=reason, stats={**stats, "status": reason}, reach=reach)
+            status = PrerelocationStatus.TIMED_OUT if cut else PrerelocationStatus.NO_PRERELOCATION
+            return PrerelocationResult(
+                False, reason=reason, stats={**stats, "status": reason}, reach=reach, status=status
+            )
         results = [
             PrerelocationResult(True, r.o_pre, r.departure_face, r.p1, r.p2, r.cost, stats=stats) for r in results
         ]
         return PrerelocationResult.ranked(results[: self.max_alternatives], stats)
 
-    def _face(self, program_module, ctx, state, problem, geo: _Geometry, b: int, deadline: float) -> _FaceWork:
+    def _face(
+        self, run: _Run, program_module, ctx, state, problem, geo: _Geometry, b: int, deadline: float
+    ) -> _FaceWork:
         """The seeded descents of departure face b: their records, the candidates (each
         optimum and each seed) and the points tested against every object."""
         j, k = problem.obj, problem.start_face
@@ -539,7 +572,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
                 work.timed_out = True
                 break
             t1, c1 = time.monotonic(), time.process_time()
-            descent, n_obstacles, cached, tested = self._optimise(program_module, geo, prog, seed)
+            descent, n_obstacles, cached, tested = self._optimise(run, program_module, geo, prog, seed)
             work.probed += [(prog, z, distance) for z, distance in tested]
             seed_cost = float(prog.shortest(seed.z[None])[0][0])
             record = {
@@ -657,6 +690,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
             reason=reason,
             stats={"optimizer": self.name, "solver": self.solver, "status": reason, "wall_time": time.monotonic() - t0},
             reach=FailureReach(np.zeros((0, 3))),  # these reasons do not depend on other objects
+            status=PrerelocationStatus.NO_PRERELOCATION,
         )
 
 

@@ -43,8 +43,8 @@ import operator
 
 import numpy as np
 
+from relotamp.geometry.segments import PathPiece, integrate_pieces
 from relotamp.interfaces.motion_primitive import MotionPrimitive, PathBatch
-from relotamp.interfaces.segments import PathPiece, integrate_pieces
 
 __all__ = ["DubinsPrimitive", "WORD_NAMES", "WORD_TURNS"]
 

@@ -30,8 +30,8 @@ import time
 
 import numpy as np
 
-from relotamp.interfaces.segments import PathPiece, integrate_pieces, sample_pieces
-from relotamp.interfaces.transit_planner import TransitPlanner, TransitQuery, TransitResult
+from relotamp.geometry.segments import PathPiece, integrate_pieces, sample_pieces
+from relotamp.interfaces.transit_planner import TransitPlanner, TransitQuery, TransitResult, TransitStatus
 from relotamp_hybrid_astar.reeds_shepp import _make_path, _solve, reeds_shepp_distance, reeds_shepp_path
 
 __all__ = ["HybridAStar", "merge_pieces"]
@@ -54,6 +54,23 @@ def merge_pieces(pieces) -> tuple[PathPiece, ...]:
         else:
             out.append(PathPiece(float(p.curvature), int(p.gear), float(p.length)))
     return tuple(out)
+
+
+#: the search's own failure reasons (below) and what they mean to the planner
+_FAILURES = {
+    "start pose in collision": TransitStatus.START_IN_COLLISION,
+    "goal pose in collision": TransitStatus.GOAL_IN_COLLISION,
+    "time budget exhausted": TransitStatus.TIMED_OUT,
+    "no path exists in the search space": TransitStatus.NO_PATH,
+}
+
+
+def _status(success: bool, reason: str) -> TransitStatus:
+    if success:
+        return TransitStatus.SUCCESS
+    if reason.startswith("expansion budget"):
+        return TransitStatus.EXPANSION_BUDGET
+    return _FAILURES.get(reason, TransitStatus.FAILED)
 
 
 def _wrap(a: float) -> float:
@@ -335,6 +352,7 @@ class HybridAStar(TransitPlanner):
             reason=result[2],
             expansions=search.expansions,
             wall_time=time.monotonic() - t0,
+            status=_status(result[0], result[2]),
         )
 
 

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from relotamp.interfaces.segments import PathPiece
+from relotamp.geometry.segments import PathPiece
 
 __all__ = [
     "ReedsSheppPath",

@@ -3,7 +3,7 @@ task file (`planner.options`) and the CLI can override any part."""
 
 from __future__ import annotations
 
-from relotamp.planner.presets import MethodPreset
+from relotamp.interfaces import MethodPreset
 
 COMMON = {
     "primitive": "dubins",

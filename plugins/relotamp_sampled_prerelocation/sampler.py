@@ -7,7 +7,7 @@ o_pre; the robot leaves contact and transits to another face; P2 pushes it to th
 `rule="best"` (ReloPush-B) the one with the lowest L(P1) + L(P2).  A candidate counts as
 feasible when both pushes are collision-free; the planner then plans the transit between
 the two contacts and falls back to the next candidates (`max_alternatives`) when it fails.
-The feasibility rules are `relotamp.planner.prerelocation_checks`, shared with the
+The feasibility rules are `relotamp.prerelocation_toolkit`, shared with the
 optimisation-based optimisers.
 """
 
@@ -17,10 +17,15 @@ import time
 
 import numpy as np
 
-from relotamp.interfaces import PrerelocationOptimizer, PrerelocationProblem, PrerelocationResult
-from relotamp.planner.context import PlanningContext
-from relotamp.planner.prerelocation_checks import arrival_pushes, departure_pushes, departures_approachable
-from relotamp.planner.state import WorldState
+from relotamp.interfaces import (
+    PlanningContext,
+    PrerelocationOptimizer,
+    PrerelocationProblem,
+    PrerelocationResult,
+    PrerelocationStatus,
+    WorldState,
+)
+from relotamp.prerelocation_toolkit import arrival_pushes, departure_pushes, departures_approachable
 
 
 class AxisSampledPrerelocation(PrerelocationOptimizer):
@@ -35,8 +40,6 @@ class AxisSampledPrerelocation(PrerelocationOptimizer):
         self.max_distance = max_distance
         self.step = step
         self.max_alternatives = max_alternatives
-        self._memo_key = None
-        self._memo = None
 
     def candidate_poses(self, ctx: PlanningContext, state: WorldState, obj: int) -> tuple[np.ndarray, np.ndarray]:
         """(C, 3) candidate object poses along the push axes and their distances (C,)."""
@@ -50,10 +53,12 @@ class AxisSampledPrerelocation(PrerelocationOptimizer):
 
     def _tables(self, ctx: PlanningContext, state: WorldState, obj: int):
         """Every P1 (start face k -> o_pre) and P2 (face b at o_pre -> goal face l) push for
-        one object, computed once per world state and shared by its (k, l) problems."""
-        key = (id(ctx), state.key(), obj)
-        if self._memo_key == key:
-            return self._memo
+        one object, computed once per world state and shared by its (k, l) problems (the
+        last ones are kept in the run's state, `ctx.run_state`)."""
+        memo = ctx.run_state(self, dict)
+        key = (state.key(), obj)
+        if memo.get("key") == key:
+            return memo["tables"]
         from relotamp.geometry import polygons_inside_rect, polygons_overlap
 
         poses, dist = self.candidate_poses(ctx, state, obj)
@@ -86,7 +91,7 @@ class AxisSampledPrerelocation(PrerelocationOptimizer):
                 p2.word.reshape(K, K, C),
                 p2.segments.reshape(K, K, C, 3),
             )
-        self._memo_key, self._memo = key, tables
+        memo["key"], memo["tables"] = key, tables
         return tables
 
     def solve(
@@ -135,4 +140,5 @@ class AxisSampledPrerelocation(PrerelocationOptimizer):
             False,
             reason=reason,
             stats={"optimizer": f"sampled-{self.rule}", "status": reason, "wall_time": time.monotonic() - t0},
+            status=PrerelocationStatus.NO_PRERELOCATION,
         )

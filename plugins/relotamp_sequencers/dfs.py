@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
-from relotamp.interfaces import Sequencer
-from relotamp.planner.conflicts import sealing_placement
-from relotamp.planner.context import PlanningContext
-from relotamp.planner.prerelocation_screens import PrerelocationScreens
-from relotamp.planner.ptgraph import PTGraph
-from relotamp.planner.search import CandidateQueue, SearchOutcome, Step, candidates, realize
-from relotamp.planner.state import WorldState
+from relotamp.interfaces import PlanningContext, SearchOutcome, Sequencer, WorldState
+from relotamp.sequencing import (
+    CandidateQueue,
+    PrerelocationScreens,
+    PTGraph,
+    Step,
+    candidates,
+    realize,
+    sealing_placement,
+)
 
 
 class DepthFirstSequencer(Sequencer):
@@ -30,7 +33,7 @@ class DepthFirstSequencer(Sequencer):
 
     `backjump` (off in the paper): at a dead end where objects have no candidate left, find
     the latest placement on the current path whose removal alone would give one of them a
-    candidate (`relotamp.planner.conflicts`), learn "that object before this one", and jump
+    candidate (`relotamp.sequencing.sealing_placement`), learn "that object before this one", and jump
     back to the depth of that placement at once.  The learned orders defer candidates
     everywhere in the rest of the search (an object is placed late while an object that
     must precede it is still unarranged), and the placement jumped over is retried after
@@ -41,7 +44,7 @@ class DepthFirstSequencer(Sequencer):
     seals its goal is often the first one.
 
     `prerelocation_screens` (off in the paper): prerelocation problems that cannot succeed
-    are not optimised (`relotamp.planner.prerelocation_screens`: the goal pushing pose
+    are not optimised (`relotamp.sequencing.PrerelocationScreens`: the goal pushing pose
     blocked, a failure remembered while nothing moved within its reach).  Both screens skip
     only problems the optimiser would fail, so the search and its plan are unchanged; why:
     the forward check and the candidate queue ask the same problems at every depth, and in
@@ -70,6 +73,20 @@ class DepthFirstSequencer(Sequencer):
         self.prerelocation_screens = prerelocation_screens
 
     def run(self, ctx: PlanningContext) -> SearchOutcome:
+        return _DepthFirstRun(self).run(ctx)
+
+
+class _DepthFirstRun:
+    """One run of the search: the sequencer's options and the state of this run (the
+    deepest state reached, the orders learned, the current path)."""
+
+    def __init__(self, options: DepthFirstSequencer):
+        self.max_candidates_per_depth = options.max_candidates_per_depth
+        self.forward_check = options.forward_check
+        self.backjump = options.backjump
+        self.prerelocation_screens = options.prerelocation_screens
+
+    def run(self, ctx: PlanningContext) -> SearchOutcome:
         ctx.prerelocation_screens = PrerelocationScreens() if self.prerelocation_screens else None
         self._deepest: WorldState = ctx.start_state
         self._last_reason = ""
@@ -80,13 +97,19 @@ class DepthFirstSequencer(Sequencer):
         self._analysed: set[tuple[int, bytes]] = set()
         actions = self._search(ctx, ctx.start_state, None, None)
         if actions is not None:
-            return SearchOutcome(True, actions)
+            return SearchOutcome(True, actions, trace=self._trace())
         names = [ctx.names[i] for i in self._deepest.unarranged]
         why = "the time budget ran out" if ctx.expired() else "every candidate sequence ends in a dead end"
         detail = f" (last: {self._last_reason})" if self._last_reason else ""
         return SearchOutcome(
-            False, reason=f"{why}{detail}; unarranged at the deepest point: {', '.join(names)}", unarranged=names
+            False,
+            reason=f"{why}{detail}; unarranged at the deepest point: {', '.join(names)}",
+            unarranged=names,
+            trace=self._trace(),
         )
+
+    def _trace(self) -> dict:
+        return {"deferred": self.deferred, "learned_orders": sorted(self.before)}
 
     def _search(self, ctx: PlanningContext, state: WorldState, cands: CandidateQueue | None, placeable):
         """The actions from `state` to the goal, or None; `cands` and `placeable` (a

@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-from relotamp.interfaces import Sequencer
-from relotamp.planner.context import PlanningContext
-from relotamp.planner.ptgraph import PTGraph
-from relotamp.planner.search import SearchOutcome, candidates, realize
+from relotamp.interfaces import PlanningContext, SearchOutcome, Sequencer
+from relotamp.sequencing import PTGraph, candidates, realize
 
 
 class GreedySequencer(Sequencer):

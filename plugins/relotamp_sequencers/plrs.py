@@ -12,11 +12,8 @@ import math
 
 import numpy as np
 
-from relotamp.interfaces import Sequencer
-from relotamp.planner.context import PlanningContext
-from relotamp.planner.ptgraph import GraphPath
-from relotamp.planner.search import Candidate, SearchOutcome, realize
-from relotamp.planner.state import WorldState
+from relotamp.interfaces import PlanningContext, SearchOutcome, Sequencer, WorldState
+from relotamp.sequencing import Candidate, GraphPath, realize
 
 
 class PlrsSequencer(Sequencer):

@@ -27,8 +27,8 @@ import numpy as np
 
 from relotamp.errors import InputError
 from relotamp.interfaces import PrerelocationOptimizer, PrerelocationProblem, PrerelocationResult
+from relotamp.interfaces.state import WorldState
 from relotamp.planner.context import PlanningContext
-from relotamp.planner.state import WorldState
 
 METHOD = "relopush-boss"
 BOSS, B, BO = "drake-boss", "sampled-best", "drake-bo"

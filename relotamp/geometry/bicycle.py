@@ -19,8 +19,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from relotamp.geometry.se2 import FloatArray, wrap_angle
+from relotamp.geometry.segments import integrate_pieces
 from relotamp.interfaces.controller import CarLimits, CarState
-from relotamp.interfaces.segments import integrate_pieces
 
 
 def limit_commands(

@@ -1,21 +1,30 @@
-"""The abstract interfaces that plugins implement; each module holds one kind's contract."""
+"""The contract between the core and its plugins: the abstract interfaces that plugins
+implement (one module per kind), the planning context they are handed (`context`), the world
+state and the shared path representation (`relotamp.geometry.segments`).  A plugin may rely
+on what is exported here, on `relotamp.geometry`, and on the documented toolkits
+`relotamp.sequencing` and `relotamp.prerelocation_toolkit`."""
 
+from relotamp.geometry.segments import PathPiece, integrate_pieces, sample_pieces
 from relotamp.interfaces.bench_runner import BenchRunner, RunSpec
 from relotamp.interfaces.clearing import ClearingResult, ObstacleClearing
+from relotamp.interfaces.context import PlanningContext, PrerelocationScreening, SearchStatistics
 from relotamp.interfaces.controller import CarLimits, CarState, Controller, DriveCommand, Tracker
 from relotamp.interfaces.executor import Executor
+from relotamp.interfaces.method import MethodPreset
 from relotamp.interfaces.motion_primitive import MotionPrimitive, PathBatch
 from relotamp.interfaces.prerelocation import (
     FailureReach,
+    KnownFailure,
     PrerelocationOptimizer,
     PrerelocationProblem,
     PrerelocationResult,
+    PrerelocationStatus,
 )
-from relotamp.interfaces.segments import PathPiece, integrate_pieces, sample_pieces
-from relotamp.interfaces.sequencer import Sequencer
+from relotamp.interfaces.sequencer import SearchOutcome, Sequencer
 from relotamp.interfaces.simulator import SimulationReport, Simulator
+from relotamp.interfaces.state import WorldState
 from relotamp.interfaces.task_loader import TaskLoader
-from relotamp.interfaces.transit_planner import TransitPlanner, TransitQuery, TransitResult
+from relotamp.interfaces.transit_planner import TransitPlanner, TransitQuery, TransitResult, TransitStatus
 from relotamp.interfaces.viewer import Viewer
 
 #: kind name (as in hookspecs.KIND_HOOKS) -> the interface its components implement
@@ -34,6 +43,15 @@ KIND_INTERFACES = {
 }
 
 __all__ = [
+    "PrerelocationStatus",
+    "TransitStatus",
+    "MethodPreset",
+    "WorldState",
+    "SearchOutcome",
+    "SearchStatistics",
+    "PrerelocationScreening",
+    "PlanningContext",
+    "KnownFailure",
     "BenchRunner",
     "CarLimits",
     "CarState",

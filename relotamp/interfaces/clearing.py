@@ -9,8 +9,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from relotamp.planner.context import PlanningContext
-    from relotamp.planner.state import WorldState
+    from relotamp.interfaces.context import PlanningContext
+    from relotamp.interfaces.state import WorldState
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from relotamp.interfaces.segments import PathPiece
+from relotamp.geometry.segments import PathPiece
 
 
 @dataclass(frozen=True)

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from enum import StrEnum
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
 if TYPE_CHECKING:
-    from relotamp.planner.context import PlanningContext
-    from relotamp.planner.state import WorldState
+    from relotamp.interfaces.context import PlanningContext
+    from relotamp.interfaces.state import WorldState
 
 
 @dataclass(frozen=True)
@@ -34,10 +35,32 @@ class FailureReach:
     computation, while every object that moves stays outside `discs` (n, 3) rows (x, y, r)
     at its old and its new pose, and each of `blocker_sets` keeps one object where it was
     (a candidate rejected because those objects blocked its pushes stays rejected while one
-    of them stays).  Used to skip repeated failures (`relotamp.planner.prerelocation_screens`)."""
+    of them stays).  Used to skip repeated failures (`relotamp.sequencing.PrerelocationScreens`)."""
 
     discs: np.ndarray
     blocker_sets: tuple[tuple[int, ...], ...] = ()
+
+
+class PrerelocationStatus(StrEnum):
+    """How a prerelocation solve ended; what the planner decides on (`reason` is for people)."""
+
+    SUCCESS = "success"
+    #: searched, and no prerelocation passes the exact check
+    NO_PRERELOCATION = "no_prerelocation"
+    #: `solve_below` found nothing within the cap; a full solve may find a costlier one
+    CAPPED = "capped"
+    #: the deadline cut the search short
+    TIMED_OUT = "timed_out"
+    #: any other failure (the default for an optimiser that says no more)
+    FAILED = "failed"
+
+
+class KnownFailure(NamedTuple):
+    """A screen's answer (`PrerelocationScreening.known_failure`): `reason`, and `within` =
+    inf when the problem has no prerelocation at all, else the cost within which it has none."""
+
+    reason: str
+    within: float
 
 
 @dataclass(frozen=True)
@@ -67,6 +90,21 @@ class PrerelocationResult:
     #: a failure of `solve_below` that says only "nothing within the cap": a full `solve`
     #: may still find a costlier prerelocation
     capped: bool = False
+    #: how the solve ended; defaults to SUCCESS, CAPPED or FAILED from the fields above
+    status: PrerelocationStatus | None = None
+
+    def __post_init__(self) -> None:
+        if self.status is None:
+            status = (
+                PrerelocationStatus.SUCCESS
+                if self.success
+                else PrerelocationStatus.CAPPED
+                if self.capped
+                else PrerelocationStatus.FAILED
+            )
+            object.__setattr__(self, "status", status)
+        elif not isinstance(self.status, PrerelocationStatus):
+            object.__setattr__(self, "status", PrerelocationStatus(self.status))
 
     @classmethod
     def ranked(cls, results: list[PrerelocationResult], stats: dict[str, Any]) -> PrerelocationResult:

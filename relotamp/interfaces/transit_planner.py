@@ -5,10 +5,11 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 import numpy as np
 
-from relotamp.interfaces.segments import PathPiece
+from relotamp.geometry.segments import PathPiece
 
 
 @dataclass(frozen=True)
@@ -36,13 +37,29 @@ class TransitQuery:
     footprint: tuple[float, float, float] | None = None
 
 
+class TransitStatus(StrEnum):
+    """How a transit query ended; what the planner decides on (the `reason` is for people)."""
+
+    SUCCESS = "success"
+    START_IN_COLLISION = "start_in_collision"
+    GOAL_IN_COLLISION = "goal_in_collision"
+    #: the search space holds no path: proven, not a budget running out
+    NO_PATH = "no_path"
+    EXPANSION_BUDGET = "expansion_budget"
+    #: the deadline passed; more time may find a path
+    TIMED_OUT = "timed_out"
+    #: any other failure (the default for a planner that says no more)
+    FAILED = "failed"
+
+
 @dataclass(frozen=True)
 class TransitResult:
     """A planned transit, or a failure with a human-readable reason.
 
     On success `pieces` drive the robot from `start` exactly to `goal` (within 1e-6 m and
-    rad) and `length` is their total length.  On failure `pieces` is empty and `reason`
-    says why (start/goal in collision, expansion budget, time budget, no path).
+    rad) and `length` is their total length.  On failure `pieces` is empty, `status` says
+    how it ended and `reason` says why in words.  `status` defaults to SUCCESS or FAILED
+    from `success`.
     """
 
     success: bool
@@ -51,6 +68,13 @@ class TransitResult:
     reason: str = ""
     expansions: int = 0
     wall_time: float = 0.0
+    status: TransitStatus | None = None
+
+    def __post_init__(self) -> None:
+        if self.status is None:
+            object.__setattr__(self, "status", TransitStatus.SUCCESS if self.success else TransitStatus.FAILED)
+        elif not isinstance(self.status, TransitStatus):
+            object.__setattr__(self, "status", TransitStatus(self.status))
 
 
 class TransitPlanner(ABC):

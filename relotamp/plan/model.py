@@ -1,7 +1,7 @@
 """The plan file model, schema version 1.
 
 A plan is an ordered list of actions; each holds its robot path as segments of
-constant-curvature pieces (see `relotamp.interfaces.segments`), plus the parameters of the
+constant-curvature pieces (see `relotamp.geometry.segments`), plus the parameters of the
 primitive that produced them (Dubins word and lengths, transit planner pieces), so that
 the verifier and executors can re-create the exact path without the planner.
 """

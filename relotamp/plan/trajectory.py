@@ -2,7 +2,7 @@
 simulator and the CSV export.
 
 `sample_plan` re-integrates every segment from its own parameters (start pose and
-constant-curvature pieces, `relotamp.interfaces.segments`), so it never trusts a planner's
+constant-curvature pieces, `relotamp.geometry.segments`), so it never trusts a planner's
 cached poses.  Samples lie at most `spacing` metres of travel apart, and every piece's first
 and last pose is a sample, so joins, cusps and the final pose are never skipped.
 
@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from relotamp.geometry.se2 import FloatArray, wrap_angle
-from relotamp.interfaces.segments import integrate_pieces
+from relotamp.geometry.segments import integrate_pieces
 from relotamp.plan.model import PUSH_KINDS, Plan
 
 CSV_HEADER = ("s", "x", "y", "theta", "gear", "pushing")

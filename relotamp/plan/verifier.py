@@ -55,7 +55,7 @@ from relotamp.geometry.collision import pad_polygons, polygons_inside_rect, poly
 from relotamp.geometry.footprint import RobotFootprint
 from relotamp.geometry.polygon import ConvexPolygon
 from relotamp.geometry.se2 import angle_distance, transform_points, wrap_angle
-from relotamp.interfaces.segments import integrate_pieces
+from relotamp.geometry.segments import integrate_pieces
 from relotamp.plan.model import PUSH_KINDS, Plan, task_hash
 from relotamp.plan.trajectory import check_plan_numbers, sample_plan
 

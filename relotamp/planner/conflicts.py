@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from relotamp.interfaces.state import WorldState
+from relotamp.planner.candidates import candidates
 from relotamp.planner.context import PlanningContext
 from relotamp.planner.ptgraph import PTGraph
-from relotamp.planner.search import candidates
-from relotamp.planner.state import WorldState
 
 #: how far outside the workspace a removed object is put (m): no check inside it sees it
 _AWAY = 1000.0

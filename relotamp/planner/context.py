@@ -9,20 +9,33 @@ from __future__ import annotations
 
 import functools
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 from pydantic import ConfigDict, PrivateAttr
 
 from relotamp.geometry import ConvexPolygon, RobotFootprint, SweepChecker, angle_distance
-from relotamp.interfaces import MotionPrimitive, PathPiece, TransitPlanner, TransitQuery, TransitResult, sample_pieces
+from relotamp.interfaces import (
+    MotionPrimitive,
+    ObstacleClearing,
+    PathPiece,
+    PrerelocationOptimizer,
+    TransitPlanner,
+    TransitQuery,
+    TransitResult,
+    TransitStatus,
+    sample_pieces,
+)
+from relotamp.interfaces.state import WorldState
 from relotamp.plan.model import OptimizerStats, PhaseTime, SearchStats
-from relotamp.planner.state import WorldState
 from relotamp.task.model import Task
 
 if TYPE_CHECKING:
-    from relotamp.planner.prerelocation_screens import PrerelocationScreens
+    from relotamp.interfaces.context import PrerelocationScreening
+
+T = TypeVar("T")
 
 #: sample spacing of the final checks; equal to the verifier's so both see the same poses
 CHECK_SPACING = 0.01
@@ -136,8 +149,8 @@ class PlanningContext:
     task: Task
     primitive: MotionPrimitive
     transit_planner: TransitPlanner
-    clearing: Any
-    prerelocation: Any
+    clearing: ObstacleClearing | None
+    prerelocation: PrerelocationOptimizer | None
     deadline: float
     seed: int = 0
     params: dict[str, Any] = field(default_factory=dict)
@@ -147,7 +160,7 @@ class PlanningContext:
     optimizer_records: list[dict[str, Any]] = field(default_factory=list)
     #: the prerelocation screens of this run, when the sequencer turns them on (None: every
     #: prerelocation problem goes to the optimiser)
-    prerelocation_screens: PrerelocationScreens | None = None
+    prerelocation_screens: PrerelocationScreening | None = None
 
     def __post_init__(self) -> None:
         t = self.task
@@ -181,6 +194,15 @@ class PlanningContext:
         self._checker_memo: dict[bytes, SweepChecker] = {}
         self._goal_pairs_memo: dict[int, list[tuple[int, int]]] = {}
         self._transit_memo: dict[bytes, TransitResult] = {}
+        self._run_states: dict[int, tuple[object, Any]] = {}
+
+    def run_state(self, owner: object, factory: Callable[[], T]) -> T:
+        """The per-run state of component `owner` (see `relotamp.interfaces.context`): made
+        by `factory()` on first use, kept with the owner so its id cannot be reused."""
+        entry = self._run_states.get(id(owner))
+        if entry is None or entry[0] is not owner:
+            entry = self._run_states[id(owner)] = (owner, factory())
+        return entry[1]
 
     # --- time -------------------------------------------------------------------------
     def time_left(self) -> float:
@@ -368,10 +390,11 @@ class PlanningContext:
             replace(query, start=query.goal, goal=query.start, expansion_budget=self.PROBE_EXPANSIONS),
             deadline=self.deadline,
         )
-        if not probe.success and probe.reason == "no path exists in the search space":
+        if probe.status is TransitStatus.NO_PATH:
             return TransitResult(
                 False,
                 reason="the pose is enclosed: no way out of it (and so none in)",
+                status=TransitStatus.NO_PATH,
                 expansions=probe.expansions,
                 wall_time=probe.wall_time,
             )
@@ -389,7 +412,7 @@ class PlanningContext:
         self.stats.transit_queries += 1
         self.stats.transit_failures += not result.success
         self.stats.transit_time += ph.wall
-        if "time budget" not in result.reason:
+        if result.status is not TransitStatus.TIMED_OUT:
             self._transit_memo[key] = result  # not time-outs: those may succeed with more time
         return result
 
@@ -415,7 +438,7 @@ class PlanningContext:
         quick = self.transit_planner.plan(
             replace(query, expansion_budget=self.PROBE_EXPANSIONS), deadline=self.deadline
         )
-        if quick.success or quick.expansions < self.PROBE_EXPANSIONS:  # solved, or not by budget
+        if quick.status is not TransitStatus.EXPANSION_BUDGET:  # solved, or failed for good
             return quick
         result = self._enclosed_probe(query)
         if result is None:

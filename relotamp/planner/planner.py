@@ -11,11 +11,11 @@ from typing import Any, Literal
 
 from relotamp import __version__
 from relotamp.errors import InputError, UnknownComponentError
+from relotamp.interfaces.method import KINDS, SLOT_KIND, MethodPreset
+from relotamp.interfaces.sequencer import SearchOutcome
 from relotamp.plan.model import PHASES, ComponentInfo, Plan, PlanMeta, SearchStats, compute_metrics, task_hash
 from relotamp.planner.actions import pose2
 from relotamp.planner.context import PlanningContext
-from relotamp.planner.presets import KINDS, SLOT_KIND, MethodPreset
-from relotamp.planner.search import SearchOutcome
 from relotamp.registry import Registry
 from relotamp.task.model import Task
 

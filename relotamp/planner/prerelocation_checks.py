@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from relotamp.interfaces.state import WorldState
 from relotamp.planner.context import PlanningContext
 from relotamp.planner.push_paths import PushBatch, cached_pushes
-from relotamp.planner.state import WorldState
 
 #: where an object is put to take it out of the room for a test
 _AWAY = np.array([-1e3, -1e3, 0.0])

@@ -23,13 +23,12 @@ the safe direction (they skip only problems that the optimiser's own answer woul
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import NamedTuple
 
 import numpy as np
 
-from relotamp.interfaces import FailureReach, PrerelocationProblem
+from relotamp.interfaces import FailureReach, KnownFailure, PrerelocationProblem, PrerelocationResult
+from relotamp.interfaces.state import WorldState
 from relotamp.planner.context import PlanningContext
-from relotamp.planner.state import WorldState
 
 #: failures remembered per problem (the states a problem fails in differ by far moves)
 FAILURES_PER_PROBLEM = 4
@@ -121,14 +120,6 @@ class FailureMemo:
         entries.append(_Failure(state.poses, reach, reason, cap))
 
 
-class KnownFailure(NamedTuple):
-    """A screen's answer: `reason`, and `within` = inf when the problem has no
-    prerelocation at all, else the cost within which it has none."""
-
-    reason: str
-    within: float
-
-
 @dataclass
 class PrerelocationScreens:
     """The screens of one planning run (per-run state: a sequencer creates it in `run`)."""
@@ -148,3 +139,10 @@ class PrerelocationScreens:
             return None
         ctx.stats.prerelocation_memo_hits += 1
         return KnownFailure(failure.reason, failure.cap)
+
+    def remember(
+        self, state: WorldState, problem: PrerelocationProblem, result: PrerelocationResult, cap: float
+    ) -> None:
+        """Remember a failed solve that reported its reach (capped answers under `cap`)."""
+        if not result.success and result.reach is not None:
+            self.memo.store(state, problem, result.reach, result.reason, cap if result.capped else float("inf"))

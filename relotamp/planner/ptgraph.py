@@ -18,9 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from relotamp.interfaces.state import WorldState
 from relotamp.planner.context import PlanningContext
 from relotamp.planner.push_paths import PushCache, cached_pushes
-from relotamp.planner.state import WorldState
 
 
 @dataclass(frozen=True)

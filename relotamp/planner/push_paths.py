@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from relotamp.interfaces.state import WorldState
 from relotamp.planner.context import PlanningContext
-from relotamp.planner.state import WorldState
 
 #: paths are sampled in length bands so that one long path does not inflate a whole batch
 LENGTH_BAND = 1.0

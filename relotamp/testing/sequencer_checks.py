@@ -31,7 +31,7 @@ def _fresh(factory: Callable[[], Any]) -> Sequencer:
 
 def _run(factory, task, budget: float = RUN_BUDGET, seed: int | None = None, registry=None):
     """(context, outcome, seconds) of one run of a fresh sequencer."""
-    from relotamp.planner.search import SearchOutcome
+    from relotamp.interfaces.sequencer import SearchOutcome
 
     sequencer = _fresh(factory)
     ctx = scenes.context(task, budget=budget, seed=seed, keep_preset_optimizer=True, registry=registry)

@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 
 from relotamp.interfaces import PrerelocationProblem, PrerelocationResult
+from relotamp.interfaces.state import WorldState
 from relotamp.planner.context import PlanningContext
-from relotamp.planner.state import WorldState
 
 #: pose agreement (m, rad) between a path's end and the pose it must reach; the verifier's
 POSE_TOL = 1e-6

@@ -234,23 +234,18 @@ class RandomRestartPrerelocation(PrerelocationOptimizer):
     def _gate(ctx, state, problem: PrerelocationProblem, poses: np.ndarray, faces: np.ndarray):
         """The exactness gate for N candidates (o_pre (N, 3), departure face (N,)):
         `(ok (N,), cost (N,), p1 [(word, segments)], p2 [...])` from the shortest pushes."""
-        from relotamp.planner.push_paths import cached_pushes
+        from relotamp.prerelocation_toolkit import arrival_pushes, departure_pushes, departures_approachable
 
         j, k, N = problem.obj, problem.start_face, len(poses)
         at = ctx.pushing_poses(j, poses)  # (N, K, 3)
         arrival, depart = at[:, k], at[np.arange(N), faces]
-        obj = np.full(N, j)
-        starts = np.repeat(np.asarray(problem.start_pose, float)[None], N, axis=0)
-        goals = np.repeat(np.asarray(problem.goal_pose, float)[None], N, axis=0)
-        b1 = cached_pushes(ctx, starts, arrival, state, obj, np.full(N, k), ctx.push_cache)
-        # P2 is swept with the object carried: its own pose in `state` does not matter
-        b2 = cached_pushes(ctx, depart, goals, state, obj, faces, ctx.push_cache)
+        b1 = arrival_pushes(ctx, state, j, arrival, np.full(N, k))
+        b2 = departure_pushes(ctx, state, j, depart, faces, np.full(N, problem.goal_face))
         cost = b1.length + b2.length
         ok = b1.free() & b2.free() & np.isfinite(cost)
         if ok.any():
             # the robot drives into the departure pose forwards: it needs room behind it
-            away = state.with_object(j, np.array([-1e3, -1e3, 0.0]))
-            ok[ok] &= ctx.approachable(depart[ok], away)
+            ok[ok] &= departures_approachable(ctx, state, j, depart[ok])
         p1 = [(int(b1.word[i]), b1.segments[i].copy()) for i in range(N)]
         p2 = [(int(b2.word[i]), b2.segments[i].copy()) for i in range(N)]
         return ok, cost, p1, p2

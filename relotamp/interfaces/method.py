@@ -1,4 +1,4 @@
-"""Method presets: which component of each kind, with which options."""
+"""Method presets (the `method` kind): which component of each kind, with which options."""
 
 from __future__ import annotations
 
