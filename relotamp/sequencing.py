@@ -19,24 +19,11 @@ outside sequencer is written on this module and `relotamp.interfaces` alone:
 * **Prerelocation screens** — `PrerelocationScreens()`: set `ctx.prerelocation_screens`
   to it at the start of a run to skip prerelocation problems known to fail.
 
-Example (a greedy sequencer)::
+Re-exported from `relotamp.interfaces` for convenience: `PlanningContext`, `WorldState`,
+`SearchOutcome`.
 
-    from relotamp.interfaces import SearchOutcome, Sequencer
-    from relotamp.sequencing import PTGraph, candidates, realize
-
-    class Greedy(Sequencer):
-        def run(self, ctx):
-            state, actions = ctx.start_state, []
-            while state.unarranged and not ctx.expired():
-                for cand in candidates(ctx, state, PTGraph(ctx, state)):
-                    step, why = realize(ctx, state, cand)
-                    if step is not None:
-                        actions += step.actions
-                        state = step.state
-                        break
-                else:
-                    return SearchOutcome(False, reason="dead end")
-            return SearchOutcome(not state.unarranged, actions, reason="" if not state.unarranged else "budget")
+An outside sequencer written on this module alone: `examples/toolkit_sequencer.py`
+(docs/plugins.md, "Writing a sequencer").
 """
 
 from relotamp.interfaces.context import PlanningContext

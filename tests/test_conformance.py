@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from relotamp.errors import UnknownComponentError
-from relotamp.interfaces import PrerelocationOptimizer, PrerelocationResult, Sequencer
+from relotamp.interfaces import PrerelocationOptimizer, PrerelocationResult, SearchOutcome, Sequencer
 from relotamp.plugin_manager import default_registry
 from relotamp.testing import (
     check_optimizer,
@@ -84,6 +84,10 @@ class BrokenOptimizer(PrerelocationOptimizer):
             BrokenOptimizer.calls += 1
             options = (result, *result.alternatives)
             return options[BrokenOptimizer.calls % len(options)]
+        if self.mode == "memo-by-problem":  # run state on the instance, keyed without the run
+            key = (problem.obj, problem.start_face, problem.goal_face)
+            memo = self.__dict__.setdefault("memo", {})
+            result = memo.setdefault(key, result)
         if self.mode == "bad-cost" and result.success:
             return PrerelocationResult(True, result.o_pre, result.departure_face, result.p1, result.p2, result.cost / 2)
         if self.mode == "wall":
@@ -129,6 +133,7 @@ def run_check(checks, name: str):
         ("raises", "object-at-goal", r"solve\(\) raised on conformance-at-goal.*ValueError"),
         ("no-reason", "failures-have-reasons", r"a failure without a reason"),
         ("stateful", "deterministic", r"two runs on .* differs"),
+        ("memo-by-problem", "one-instance-two-contexts", r"one instance in two runs, on .* differs"),
     ),
 )
 def test_a_broken_optimizer_fails_the_relevant_check(mode, check, message):
@@ -156,6 +161,11 @@ class BrokenSequencer(Sequencer):
             raise RuntimeError("nothing to push")
         if self.mode == "slow":  # ignores the deadline
             time.sleep(1.2)
+        if self.mode == "visited":  # remembers the states of earlier runs on the instance
+            seen = self.__dict__.setdefault("seen", set())
+            if ctx.start_state.key() in seen:
+                return SearchOutcome(False, reason="every candidate sequence ends in a dead end")
+            seen.add(ctx.start_state.key())
         outcome = self.inner.run(ctx)
         if self.mode == "skips-transit" and outcome.success:
             outcome.actions = [a for a in outcome.actions if a.kind != "transit"]
@@ -168,6 +178,7 @@ class BrokenSequencer(Sequencer):
         ("skips-transit", "solves-direct-push", r"rejected by the verifier"),
         ("raises", "boxed-in", r"run\(\) raised on conformance-boxed-in: RuntimeError"),
         ("slow", "respects-deadline", r"run\(\) took 1\.\d\d s on .* with a 0\.05 s budget"),
+        ("visited", "one-instance-many-runs", r"run 3 of one instance on .* differs from a fresh sequencer's"),
     ),
 )
 def test_a_broken_sequencer_fails_the_relevant_check(mode, check, message):

@@ -75,3 +75,40 @@ PRESETS = [
         description="ReloPush-BOSS: depth-first search, prerelocation optimised with Drake from the two BOSS seeds",
     ),
 ]
+
+
+def _optimised(**dfs_options) -> dict:
+    return {**COMMON, "options": {**COMMON["options"], "dfs": {"forward_check": True, "backjump": True, **dfs_options}}}
+
+
+#: older versions that the current components reproduce exactly, kept registered under
+#: their ids (`relotamp plan --method relopush-boss-v5`) so that a plan's or a ledger's
+#: method id can be planned again.  relopush-boss v1-v3 and relopush-bo v1-v2 predate the
+#: forward-check witnesses joining the candidate queue, which no option turns off.
+OLDER_PRESETS = [
+    MethodPreset(
+        name="relopush-bo",
+        version=version,
+        sequencer="dfs",
+        optimizer="drake-bo",
+        **options,
+        description=f"ReloPush-BO as of version {version} ({what})",
+    )
+    for version, options, what in (
+        (3, _optimised(backjump_past_learned=False), "backjumping stops at a culprit already learned"),
+        (4, _optimised(), "no prerelocation screens: the same plans as v5, more optimiser calls"),
+    )
+] + [
+    MethodPreset(
+        name="relopush-boss",
+        version=version,
+        sequencer="dfs",
+        optimizer="drake-boss",
+        **options,
+        description=f"ReloPush-BOSS as of version {version} ({what})",
+    )
+    for version, options, what in (
+        (4, _optimised(backjump_past_learned=False), "backjumping stops at a culprit already learned"),
+        (5, _optimised(), "no prerelocation screens: the same plans as v6, more optimiser calls"),
+    )
+]

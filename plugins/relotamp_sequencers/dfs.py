@@ -43,6 +43,11 @@ class DepthFirstSequencer(Sequencer):
     start (its neighbours must move first) has none to protect, and the placement that
     seals its goal is often the first one.
 
+    `backjump_past_learned` (on; off reproduces relopush-boss-v4 / relopush-bo-v3): the
+    conflict analysis passes over culprits already learned for the stranded object, so that
+    an earlier one is found; off, a dead end whose latest culprit is already learned learns
+    nothing and does not jump.
+
     `prerelocation_screens` (off in the paper): prerelocation problems that cannot succeed
     are not optimised (`relotamp.sequencing.PrerelocationScreens`: the goal pushing pose
     blocked, a failure remembered while nothing moved within its reach).  Both screens skip
@@ -57,6 +62,7 @@ class DepthFirstSequencer(Sequencer):
         forward_check: bool = False,
         backjump: bool = False,
         prerelocation_screens: bool = False,
+        backjump_past_learned: bool = True,
     ):
         if max_candidates_per_depth is not None and max_candidates_per_depth < 1:
             raise ValueError("max_candidates_per_depth must be >= 1 or None")
@@ -64,6 +70,7 @@ class DepthFirstSequencer(Sequencer):
             ("forward_check", forward_check),
             ("backjump", backjump),
             ("prerelocation_screens", prerelocation_screens),
+            ("backjump_past_learned", backjump_past_learned),
         ):
             if not isinstance(value, bool):
                 raise ValueError(f"{name} must be true or false, got {value!r}")
@@ -71,6 +78,7 @@ class DepthFirstSequencer(Sequencer):
         self.forward_check = forward_check
         self.backjump = backjump
         self.prerelocation_screens = prerelocation_screens
+        self.backjump_past_learned = backjump_past_learned
 
     def run(self, ctx: PlanningContext) -> SearchOutcome:
         return _DepthFirstRun(self).run(ctx)
@@ -85,6 +93,7 @@ class _DepthFirstRun:
         self.forward_check = options.forward_check
         self.backjump = options.backjump
         self.prerelocation_screens = options.prerelocation_screens
+        self.backjump_past_learned = options.backjump_past_learned
 
     def run(self, ctx: PlanningContext) -> SearchOutcome:
         ctx.prerelocation_screens = PrerelocationScreens() if self.prerelocation_screens else None
@@ -202,9 +211,9 @@ class _DepthFirstRun:
             if key in self._analysed:
                 continue
             self._analysed.add(key)
-            known = frozenset(b for a, b in self.before if a == obj)
+            known = frozenset(b for a, b in self.before if a == obj) if self.backjump_past_learned else frozenset()
             culprit = sealing_placement(ctx, state, obj, self._placed, known)
-            if culprit is None:
+            if culprit is None or (obj, culprit) in self.before:
                 continue
             self.before.add((obj, culprit))
             depth = self._placed.index(culprit)

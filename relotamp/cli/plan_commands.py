@@ -257,8 +257,14 @@ def methods() -> None:
     table = Table(title="relotamp methods")
     for col in ("method", "id", "sequencer", "optimizer", "transit planner", "clearing", "primitive", "description"):
         table.add_column(col, overflow="fold")
-    for name in registry.names("method"):
+    names = registry.names("method")
+    older = []
+    for name in names:
         p = registry.create("method", name)
+        if name == p.id and p.name in names:  # a version id: the latest's alias, or an older one
+            if registry.create("method", p.name).id != p.id:
+                older.append(p)
+            continue
         table.add_row(
             name,
             p.id,
@@ -270,3 +276,9 @@ def methods() -> None:
             p.description,
         )
     out.print(table)
+    if older:
+        out.print(
+            "older versions, kept so that a recorded method id can be planned again (--method ID): "
+            + ", ".join(f"{p.id} ({p.description})" for p in older),
+            markup=False,
+        )

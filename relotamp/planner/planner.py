@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from relotamp import __version__
+from relotamp.component_options import option_errors
 from relotamp.errors import InputError, UnknownComponentError
 from relotamp.interfaces.method import KINDS, SLOT_KIND, MethodPreset
 from relotamp.interfaces.sequencer import SearchOutcome
@@ -66,6 +67,9 @@ def _instantiate(registry: Registry, slot: str, name: str | None, preset: Method
     kind = SLOT_KIND[slot]
     entry = registry.get(kind, name)
     opts = preset.options.get(name, {})
+    errors = option_errors(entry.factory, opts)
+    if errors:  # before anything is built: the method, the component and the option named
+        raise InputError(f"method {preset.id}: {kind.replace('_', ' ')} '{name}': {'; '.join(errors)}")
     try:
         component = entry.create(**opts)
     except TypeError as exc:

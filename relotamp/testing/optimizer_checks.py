@@ -200,6 +200,20 @@ def check_deterministic(factory, registry=None) -> None:
     _same(_solve(optimizer, case), _solve(optimizer, case), f"the same optimiser asked twice on {case.label}")
 
 
+def check_one_instance_two_contexts(factory, registry=None) -> None:
+    """One optimiser instance asked alternately in two planning runs (two contexts of
+    different rooms) answers each as a fresh optimiser per run does: no state of one run
+    leaks into the other (it belongs in `ctx.run_state`)."""
+    shared = _fresh(factory)
+    rooms = (scenes.prerelocation_room(), scenes.crowded_prerelocation_room())
+    own = [_cases(task, _fresh(factory), pairs=MAIN_PAIRS[:2], registry=registry) for task in rooms]
+    expected = [[_solve(case.ctx.prerelocation, case) for case in cases] for cases in own]
+    mixed = [_cases(task, shared, pairs=MAIN_PAIRS[:2], registry=registry) for task in rooms]
+    for i in range(len(MAIN_PAIRS[:2])):
+        for r, cases in enumerate(mixed):
+            _same(expected[r][i], _solve(shared, cases[i]), f"one instance in two runs, on {cases[i].label}")
+
+
 def _degenerate(factory, task, pairs, registry=None) -> None:
     optimizer = _fresh(factory)
     for case in _cases(task, optimizer, pairs=pairs, registry=registry):
@@ -232,6 +246,7 @@ OPTIMIZER_CHECKS: tuple[tuple[str, Callable[..., None]], ...] = (
     ("failures-have-reasons", check_failures_have_reasons),
     ("respects-deadline", check_respects_deadline),
     ("deterministic", check_deterministic),
+    ("one-instance-two-contexts", check_one_instance_two_contexts),
     ("object-at-goal", check_object_at_goal),
     ("boxed-in", check_boxed_in),
     ("coincident-poses", check_coincident_poses),

@@ -140,6 +140,22 @@ def check_deterministic(factory, registry=None) -> None:
             assert a.actions == b.actions, f"two runs on {task.name} (seed {seed}) give different actions"
 
 
+def check_one_instance_many_runs(factory, registry=None) -> None:
+    """One sequencer instance plans a room, another room, then the first again: both plans
+    of the first room equal a fresh sequencer's (no state of a run kept on the instance)."""
+    first, other = scenes.blocked_push_room(), scenes.prerelocation_room()
+    _, fresh, _ = _run(factory, first, seed=7, registry=registry)
+    shared = _fresh(factory)
+    outcomes = []
+    for task in (first, other, first):
+        ctx = scenes.context(task, budget=RUN_BUDGET, seed=7, keep_preset_optimizer=True, registry=registry)
+        outcomes.append(shared.run(ctx))
+    for n, out in ((1, outcomes[0]), (3, outcomes[2])):
+        assert (out.success, out.reason, out.actions) == (fresh.success, fresh.reason, fresh.actions), (
+            f"run {n} of one instance on {first.name} differs from a fresh sequencer's: {out.reason!r}"
+        )
+
+
 def check_all_at_goal(factory, registry=None) -> None:
     """Every object already at its goal: a success with a verified (pushless) plan, or a
     failure that says why; never an exception."""
@@ -172,6 +188,7 @@ SEQUENCER_CHECKS: tuple[tuple[str, Callable[..., None]], ...] = (
     ("failures-have-reasons", check_failures_have_reasons),
     ("respects-deadline", check_respects_deadline),
     ("deterministic", check_deterministic),
+    ("one-instance-many-runs", check_one_instance_many_runs),
     ("all-at-goal", check_all_at_goal),
     ("boxed-in", check_boxed_in),
     ("coincident-poses", check_coincident_poses),

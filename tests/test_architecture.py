@@ -1,0 +1,82 @@
+"""The plugin boundary: the core imports no plugin, plugins import only the documented public
+modules of the core, and the interfaces stand on their own."""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PLUGIN_DIRS = [ROOT / "plugins", ROOT / "examples" / "plugins"]
+#: core modules a plugin must not import: the planner's internals and the command line
+PRIVATE_TO_THE_CORE = ("relotamp.planner", "relotamp.cli")
+
+
+def imported_modules(path: Path) -> list[tuple[int, str]]:
+    """(line, module) of every import in a file, TYPE_CHECKING blocks included."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out += [(node.lineno, alias.name) for alias in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            out.append((node.lineno, node.module))
+    return out
+
+
+def python_files(*dirs: Path) -> list[Path]:
+    return sorted(p for d in dirs for p in d.rglob("*.py") if ".venv" not in p.parts)
+
+
+def violations(files: list[Path], forbidden) -> list[str]:
+    return [
+        f"{path.relative_to(ROOT)}:{line}: imports {module}"
+        for path in files
+        for line, module in imported_modules(path)
+        if forbidden(module)
+    ]
+
+
+def test_the_core_imports_no_plugin():
+    found = violations(python_files(ROOT / "relotamp"), lambda m: m.split(".")[0].startswith("relotamp_"))
+    assert not found, "\n".join(found)
+
+
+def test_plugins_import_only_public_core_modules():
+    def private(module: str) -> bool:
+        parts = module.split(".")
+        if parts[0] != "relotamp":
+            return False
+        if any(module == p or module.startswith(p + ".") for p in PRIVATE_TO_THE_CORE):
+            return True
+        return any(part.startswith("_") for part in parts[1:])
+
+    found = violations(python_files(*PLUGIN_DIRS), private)
+    assert not found, "plugins must use relotamp.interfaces and the public toolkits:\n" + "\n".join(found)
+
+
+def test_the_interfaces_do_not_depend_on_the_planner():
+    found = violations(python_files(ROOT / "relotamp" / "interfaces"), lambda m: m.startswith("relotamp.planner"))
+    assert not found, "\n".join(found)
+
+
+def test_importing_the_interfaces_loads_no_planner_or_plugin():
+    code = (
+        "import sys, relotamp.interfaces as i; "
+        "bad = sorted(m for m in sys.modules if m.startswith(('relotamp.planner', 'relotamp_'))); "
+        "print(','.join(bad))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == ""
+
+
+@pytest.mark.parametrize("module", ["relotamp.sequencing", "relotamp.prerelocation_toolkit"])
+def test_the_toolkits_export_what_they_document(module):
+    mod = __import__(module, fromlist=["__all__"])
+    for name in mod.__all__:
+        assert getattr(mod, name) is not None
+        assert name in mod.__doc__, f"{module}.{name} is exported but not documented in the module docstring"
