@@ -287,6 +287,16 @@ def polygon_distance_paired(A: ArrayLike, B: ArrayLike) -> FloatArray:
     return np.where(_sat_gap(a, b) < 0.0, 0.0, _distance(a, b))
 
 
+def polygon_penetration_paired(A: ArrayLike, B: ArrayLike) -> FloatArray:
+    """(N,) penetration depth of convex polygons A[i] and B[i]: minus the largest
+    separating-axis gap over the edge normals of both (> 0 iff they overlap; for touching
+    polygons about 0, which lets a caller count contacts within a tolerance as touching)."""
+    a, b = batch_from_vertices(A), batch_from_vertices(B)
+    if a.size != b.size:
+        raise ValueError(f"paired polygons need equal N, got {a.size} and {b.size}")
+    return -_sat_gap(a, b)
+
+
 def overlap_paired_batches(A: PolygonBatch, B: PolygonBatch, margin: float) -> np.ndarray:
     """(P,) bool: gap(A[p], B[p]) < margin - GEOMETRY_TOL (no bounding-circle filter)."""
     if A.size > _PAIR_BLOCK:

@@ -5,6 +5,7 @@ A plan is reported as a success only when the independent verifier accepts it.
 
 from __future__ import annotations
 
+import re
 import time
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -53,6 +54,13 @@ def resolve_preset(
 ) -> MethodPreset:
     """The method preset with the task file's and then the caller's overrides applied."""
     name = method or task.planner.method
+    if name not in registry.names("method"):
+        ids = [n for n in registry.names("method") if re.fullmatch(r".+-v\d+", n)]
+        names = [n for n in registry.names("method") if n not in ids]
+        raise InputError(
+            f"no method named '{name}'; available: {', '.join(names) or 'none installed'} "
+            f"(or a version id: {', '.join(ids)}; `relotamp methods` describes them)"
+        )
     preset = registry.create("method", name)
     bad = [k for k in list(task.planner.components) + list(components or {}) if k not in KINDS]
     if bad:
