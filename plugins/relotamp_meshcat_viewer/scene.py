@@ -1,4 +1,4 @@
-"""Drawing a `relotamp.figures.Scene` into a pydrake Meshcat.
+"""Drawing a `relotamp.scene.Scene` into a pydrake Meshcat.
 
 Scene tree (every folder can be toggled in Meshcat's "Open Controls" ▸ Scene panel):
 
@@ -28,7 +28,7 @@ import re
 
 import numpy as np
 
-from relotamp.figures import GRAPH_COLOURS, PALETTE, PATH_COLOURS, SEED_COLOUR, Scene, hex_to_rgb, landscape_colours
+from relotamp.scene import GRAPH_COLOURS, PALETTE, PATH_COLOURS, SEED_COLOUR, Scene, hex_to_rgb, landscape_colours
 
 ROOT = "/relotamp"
 Z_LANDSCAPE = 0.001

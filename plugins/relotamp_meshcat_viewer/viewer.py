@@ -48,7 +48,7 @@ class MeshcatViewer(Viewer):
     * speed (m/s), fps, pause (s between actions), autoplay, loop: the animation.
     * port: the live server's port (default: the first free one from 7000).
     * landscape: an object name or action index: the cost landscape L(P1) + L(P2) of
-      that prerelocation of the plan (`relotamp.figures.cost_landscape`).
+      that prerelocation of the plan (`relotamp.scene.cost_landscape`).
     """
 
     def __init__(
@@ -141,7 +141,7 @@ class MeshcatViewer(Viewer):
             raise InputError(f"cannot start Meshcat: {exc}") from None
 
     def _build(self, meshcat, task: Task, plan: Plan | None) -> dict[str, Any]:
-        from relotamp.figures import build_scene, check_plan_for_task
+        from relotamp.scene import build_scene, check_plan_for_task
         from relotamp_meshcat_viewer.animation import add_animation, plan_timeline
         from relotamp_meshcat_viewer.scene import ROOT, draw_scene
 

@@ -17,8 +17,8 @@ CAMERAS = ("top", "3d")
 
 
 def _load(task_file: str, plan_file: Path | None):
-    from relotamp.figures import check_plan_for_task
     from relotamp.plan.io import load_plan
+    from relotamp.scene import check_plan_for_task
     from relotamp.task.loader import load_task
 
     task = load_task(task_file)

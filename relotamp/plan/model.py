@@ -213,3 +213,14 @@ def task_hash(task) -> str:
     data["assignment"] = task.resolved_assignment()
     canonical = json.dumps(data, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canonical.encode()).hexdigest()
+
+
+def second_push(plan: Plan, index: int) -> int | None:
+    """The action that finishes the prerelocation at action `index` (its P2): the first
+    later push-kind action of the same object; None when there is none."""
+    obj = plan.actions[index].object
+    for j in range(index + 1, len(plan.actions)):
+        later = plan.actions[j]
+        if later.kind in PUSH_KINDS and later.object == obj:
+            return j
+    return None

@@ -98,6 +98,13 @@ class PTGraph:
             )
 
     # -----------------------------------------------------------------------------------
+    def edges(self):
+        """Every feasible edge as (source vertex, target vertex, length (m), word, segments
+        (3,)), in the order they were evaluated (vertices index `vertices` and `poses`)."""
+        for src, edges in self._edges.items():
+            for dst, length, word, segs in edges:
+                yield src, dst, length, word, segs
+
     def vertex_index(self, obj: int, at_goal: bool, face: int) -> int:
         return self._index[Vertex(obj, at_goal, face)]
 
