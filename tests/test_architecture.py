@@ -80,3 +80,18 @@ def test_the_toolkits_export_what_they_document(module):
     for name in mod.__all__:
         assert getattr(mod, name) is not None
         assert name in mod.__doc__, f"{module}.{name} is exported but not documented in the module docstring"
+
+
+def test_no_long_function_without_a_reason():
+    """A function body over 80 lines needs its reason in the docstring ("on purpose")."""
+    long = []
+    for path in python_files(ROOT / "relotamp", ROOT / "plugins"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if not isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                continue
+            doc = ast.get_docstring(node) or ""
+            body = node.body[1:] if doc and len(node.body) > 1 else node.body
+            lines = node.end_lineno - body[0].lineno + 1
+            if lines > 80 and "on purpose" not in doc:
+                long.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name}: {lines} lines")
+    assert not long, "split these, or say in the docstring why they are one function:\n" + "\n".join(long)

@@ -128,7 +128,10 @@ def test_plan_cli_refuses_to_overwrite(tmp_path):
     [
         (["--method", "relopush-x"], "no method named 'relopush-x'; available: plrs-push, relopush, relopush-b"),
         (["--optimizer", "nope"], "no optimizer named 'nope'"),
-        (["--option", "hybrid-astar.no_such_option=1"], "transit planner 'hybrid-astar': unknown option 'no_such_option'"),
+        (
+            ["--option", "hybrid-astar.no_such_option=1"],
+            "transit planner 'hybrid-astar': unknown option 'no_such_option'",
+        ),
         (["--option", "oops"], "expected COMPONENT.NAME=VALUE"),
         (["--budget", "-1"], "budget must be positive"),
     ],

@@ -545,6 +545,9 @@ class _Search:
         return self._search()
 
     def _search(self):
+        """The expansion loop.  One function on purpose: it is the transit planner's hot
+        loop, and CPython reads local variables much faster than attributes, so the search
+        state and the bound methods are loaded into locals once, here."""
         cfg = self.cfg
         w = cfg.heuristic_weight
         goal = self.goal

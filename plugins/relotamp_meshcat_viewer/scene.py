@@ -146,11 +146,27 @@ def set_text(meshcat, path: str, text: str, colour: str, height: float = LABEL_H
 def draw_scene(meshcat, scene: Scene, *, labels: bool = True, graph_visible: bool = True) -> dict[str, object]:
     """Draw `scene` under /relotamp; returns the paths the animation moves:
     {"robot": path, "objects": {name: path}, "labels": {name: (path, offset)}, "z": {...}}."""
+    meshcat.Delete(ROOT)
+    _draw_room(meshcat, scene.bounds)
+    moving = _draw_objects(meshcat, scene, labels)
+    _draw_robot(meshcat, scene)
+    _draw_paths(meshcat, scene)
+    _draw_prerelocations(meshcat, scene, labels)
+    if scene.graph_vertices or scene.graph_edges:
+        _draw_graph(meshcat, scene, graph_visible)
+    if scene.landscape is not None:
+        draw_landscape(meshcat, scene.landscape)
+    return {"robot": f"{ROOT}/robot", **moving}
+
+
+def _pose(x: float, y: float, theta: float = 0.0, z: float = 0.0):
     from pydrake.math import RigidTransform, RotationMatrix
 
-    meshcat.Delete(ROOT)
-    x0, y0, x1, y1 = scene.bounds
-    # room
+    return RigidTransform(RotationMatrix.MakeZRotation(theta), [x, y, z])
+
+
+def _draw_room(meshcat, bounds) -> None:
+    x0, y0, x1, y1 = bounds
     V, F = prism([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], -0.002, 0.0)
     meshcat.SetTriangleMesh(f"{ROOT}/room/floor", V, F, rgba(PALETTE["floor"]))
     walls = {
@@ -163,22 +179,24 @@ def draw_scene(meshcat, scene: Scene, *, labels: bool = True, graph_visible: boo
         V, F = prism(xy, 0.0, 0.15)
         meshcat.SetTriangleMesh(f"{ROOT}/room/walls/{side}", V, F, rgba(PALETTE["wall"]))
 
+
+def _draw_objects(meshcat, scene: Scene, labels: bool) -> dict[str, object]:
+    """Goal tiles, the objects (animated), their labels and the start-goal links; the
+    moving paths: {"objects": ..., "labels": ..., "z": ...}."""
     object_paths: dict[str, str] = {}
     label_paths: dict[str, tuple[str, np.ndarray]] = {}
     z: dict[str, float] = {}
     links = []
     for o in scene.objects:
         name = safe(o.name)
-        # goal tile (at its pose; the mesh is in the object frame)
-        V, F = prism(o.body_xy, 0.0, Z_GOAL)
+        V, F = prism(o.body_xy, 0.0, Z_GOAL)  # the goal tile at its pose (mesh in the object frame)
         gpath = f"{ROOT}/goals/{name}"
         meshcat.SetTriangleMesh(gpath, V, F, rgba(PALETTE["object_goal"]))
-        meshcat.SetTransform(gpath, RigidTransform(RotationMatrix.MakeZRotation(o.goal[2]), [*o.goal[:2], 0.0]))
-        # object prism, animated
+        meshcat.SetTransform(gpath, _pose(*o.goal))
         V, F = prism(o.body_xy, 0.0, OBJECT_HEIGHT)
         opath = f"{ROOT}/objects/{name}"
         meshcat.SetTriangleMesh(opath, V, F, rgba(PALETTE["object_start"]))
-        meshcat.SetTransform(opath, RigidTransform(RotationMatrix.MakeZRotation(o.start[2]), [*o.start[:2], 0.0]))
+        meshcat.SetTransform(opath, _pose(*o.start))
         meshcat.SetLineSegments(
             f"{opath}/outline", *outline_segments(o.body_xy, OBJECT_HEIGHT + 0.001), 1.0, rgba(PALETTE["object_edge"])
         )
@@ -190,19 +208,21 @@ def draw_scene(meshcat, scene: Scene, *, labels: bool = True, graph_visible: boo
             offset = np.array([0.0, r + 0.03])
             lpath = f"{ROOT}/labels/objects/{name}"
             if set_text(meshcat, lpath, o.name, PALETTE["label"]):
-                meshcat.SetTransform(lpath, RigidTransform([*(o.start[:2] + offset), Z_LABEL]))
+                meshcat.SetTransform(lpath, _pose(*(o.start[:2] + offset), z=Z_LABEL))
                 label_paths[o.name] = (lpath, offset)
                 z[lpath] = Z_LABEL
             # goal names below the goal, so that an arriving object's name does not cover them
             gl = f"{ROOT}/labels/goals/{name}"
             if set_text(meshcat, gl, o.goal_name, PALETTE["goal_edge"]):
                 below = np.array([0.0, -(r + 0.03 + LABEL_HEIGHT)])
-                meshcat.SetTransform(gl, RigidTransform([*(o.goal[:2] + below), Z_LABEL]))
+                meshcat.SetTransform(gl, _pose(*(o.goal[:2] + below), z=Z_LABEL))
     seg = polyline_segments(links, 0.003)
     if seg is not None:
         meshcat.SetLineSegments(f"{ROOT}/assignment", *seg, 1.0, rgba(PALETTE["assignment"]))
+    return {"objects": object_paths, "labels": label_paths, "z": z}
 
-    # robot with its bumper
+
+def _draw_robot(meshcat, scene: Scene) -> None:
     V, F = prism(scene.robot_body_xy, 0.0, ROBOT_HEIGHT)
     meshcat.SetTriangleMesh(f"{ROOT}/robot/body", V, F, rgba(PALETTE["robot"]))
     fr = scene.bumper_body_xy
@@ -210,65 +230,59 @@ def draw_scene(meshcat, scene: Scene, *, labels: bool = True, graph_visible: boo
     bumper = [[bx - 0.02, fr[0, 1]], [bx + 0.005, fr[0, 1]], [bx + 0.005, fr[1, 1]], [bx - 0.02, fr[1, 1]]]
     V, F = prism(bumper, 0.0, ROBOT_HEIGHT + 0.01)
     meshcat.SetTriangleMesh(f"{ROOT}/robot/bumper", V, F, rgba(PALETTE["bumper"]))
-    X = scene.robot_start
-    meshcat.SetTransform(f"{ROOT}/robot", RigidTransform(RotationMatrix.MakeZRotation(X[2]), [X[0], X[1], 0.0]))
+    meshcat.SetTransform(f"{ROOT}/robot", _pose(*scene.robot_start))
 
-    # plan paths by kind, one entry per action
+
+def _draw_paths(meshcat, scene: Scene) -> None:
+    """The plan's paths by kind, one entry per action."""
     by_action: dict[tuple[str, int, str], list[np.ndarray]] = {}
     for t in scene.paths:
         by_action.setdefault((t.kind, t.action, t.object or ""), []).append(t.xy)
     for (kind, a, obj), lines in by_action.items():
-        xy = np.vstack(lines)
-        strip = ribbon(xy, PATH_WIDTH, Z_PATH)
+        strip = ribbon(np.vstack(lines), PATH_WIDTH, Z_PATH)
         if strip is None:
             continue
         leaf = f"a{a:02d}" + (f"_{safe(obj)}" if obj else "")
         meshcat.SetTriangleMesh(f"{ROOT}/plan/path/{kind}/{leaf}", *strip, rgba(PATH_COLOURS[kind]))
+
+
+def _draw_prerelocations(meshcat, scene: Scene, labels: bool) -> None:
+    colour = PALETTE["prerelocation_pose"]
     for m in scene.prerelocations:
         base = f"{ROOT}/plan/prerelocation/{m.action:02d}_{safe(m.object)}"
-        meshcat.SetLineSegments(
-            f"{base}/o_pre", *outline_segments(m.xy, Z_PATH + 0.002), 2.0, rgba(PALETTE["prerelocation_pose"])
-        )
+        meshcat.SetLineSegments(f"{base}/o_pre", *outline_segments(m.xy, Z_PATH + 0.002), 2.0, rgba(colour))
         # a translucent tile shows o_pre at any zoom (lines are one pixel wide in WebGL)
         V, F = prism(m.xy, Z_PATH, Z_PATH + 0.001)
-        meshcat.SetTriangleMesh(f"{base}/tile", V, F, rgba(PALETTE["prerelocation_pose"], 0.35))
+        meshcat.SetTriangleMesh(f"{base}/tile", V, F, rgba(colour, 0.35))
         if m.robot_poses:
-            meshcat.SetLineSegments(
-                f"{base}/robot_poses",
-                *arrow_segments(np.array(m.robot_poses), 0.15, Z_PATH + 0.002),
-                2.0,
-                rgba(PALETTE["prerelocation_pose"]),
-            )
+            arrows = arrow_segments(np.array(m.robot_poses), 0.15, Z_PATH + 0.002)
+            meshcat.SetLineSegments(f"{base}/robot_poses", *arrows, 2.0, rgba(colour))
         if labels:
             lp = f"{base}/label"
-            if set_text(meshcat, lp, f"{m.object} pre", PALETTE["prerelocation_pose"], 0.8 * LABEL_HEIGHT):
+            if set_text(meshcat, lp, f"{m.object} pre", colour, 0.8 * LABEL_HEIGHT):
                 low = float(m.xy[:, 1].min())
-                meshcat.SetTransform(lp, RigidTransform([m.pose[0], low - 0.03 - 0.8 * LABEL_HEIGHT, Z_LABEL]))
+                meshcat.SetTransform(lp, _pose(m.pose[0], low - 0.03 - 0.8 * LABEL_HEIGHT, z=Z_LABEL))
 
-    # PT-graph
-    if scene.graph_vertices or scene.graph_edges:
-        groot = f"{ROOT}/ptgraph"
-        if scene.graph_vertices:
-            poses = np.array([v.pose for v in scene.graph_vertices])
-            meshcat.SetLineSegments(
-                f"{groot}/vertices", *arrow_segments(poses, 0.08, Z_GRAPH), 1.0, rgba(PALETTE["robot_edge"])
-            )
-        groups: dict[str, list[np.ndarray]] = {}
-        for e in scene.graph_edges:
-            if len(e.xy) < 2:
-                continue
-            key = e.kind if e.kind != "infeasible" else f"infeasible/{safe(e.reason)}"
-            groups.setdefault(key, []).append(e.xy)
-        for key, lines in groups.items():
-            kind = key.split("/")[0]
-            seg = polyline_segments(lines, Z_GRAPH)
-            if seg is not None:
-                meshcat.SetLineSegments(f"{groot}/{key}", *seg, 1.5, rgba(GRAPH_COLOURS[kind]))
-        if not graph_visible:
-            meshcat.SetProperty(groot, "visible", False)
-    if scene.landscape is not None:
-        draw_landscape(meshcat, scene.landscape)
-    return {"robot": f"{ROOT}/robot", "objects": object_paths, "labels": label_paths, "z": z}
+
+def _draw_graph(meshcat, scene: Scene, visible: bool) -> None:
+    groot = f"{ROOT}/ptgraph"
+    if scene.graph_vertices:
+        poses = np.array([v.pose for v in scene.graph_vertices])
+        meshcat.SetLineSegments(
+            f"{groot}/vertices", *arrow_segments(poses, 0.08, Z_GRAPH), 1.0, rgba(PALETTE["robot_edge"])
+        )
+    groups: dict[str, list[np.ndarray]] = {}
+    for e in scene.graph_edges:
+        if len(e.xy) < 2:
+            continue
+        key = e.kind if e.kind != "infeasible" else f"infeasible/{safe(e.reason)}"
+        groups.setdefault(key, []).append(e.xy)
+    for key, lines in groups.items():
+        seg = polyline_segments(lines, Z_GRAPH)
+        if seg is not None:
+            meshcat.SetLineSegments(f"{groot}/{key}", *seg, 1.5, rgba(GRAPH_COLOURS[key.split("/")[0]]))
+    if not visible:
+        meshcat.SetProperty(groot, "visible", False)
 
 
 def landscape_path(landscape) -> str:

@@ -270,3 +270,12 @@ def _part_coefficients(
     coef = np.vstack(coefs)
     coef.setflags(write=False)
     return coef, tuple(ks)
+
+
+def sweep_failure(inside: bool, blocked: np.ndarray, names) -> str:
+    """Why a swept path is not free, in the words every check uses ("leaves the workspace",
+    "hits A, B"); "" when it is free.  `blocked` (m,) marks the objects it touches."""
+    if not inside:
+        return "leaves the workspace"
+    hit = np.flatnonzero(blocked)
+    return "hits " + ", ".join(names[i] for i in hit) if hit.size else ""

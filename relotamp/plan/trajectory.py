@@ -167,38 +167,12 @@ def sample_plan(plan: Plan, spacing: float = 0.01, *, merge_joins: bool = True) 
         name = (action.object or "") if action.kind in PUSH_KINDS else ""
         s_act = 0.0
         for si, seg in enumerate(action.segments):
-            moving = [pc for pc in seg.pieces if pc.length > 0]
-            gear = moving[0].gear if moving else 1
-            pose = np.array(seg.start.as_tuple(), dtype=float)
-            blocks_p = [pose[None, :]]
-            blocks_s = [np.array([0.0])]
-            blocks_g = [np.array([gear], dtype=np.int8)]
-            blocks_i = [np.array([-1], dtype=np.intp)]
-            s_seg = 0.0
-            for pi, pc in enumerate(seg.pieces):
-                if pc.length <= 0:
-                    continue
-                if pc.gear != gear:  # cusp: the same pose once more, in the new gear
-                    gear = pc.gear
-                    blocks_p.append(pose[None, :])
-                    blocks_s.append(np.array([s_seg]))
-                    blocks_g.append(np.array([gear], dtype=np.int8))
-                    blocks_i.append(np.array([pi], dtype=np.intp))
-                n = max(1, math.ceil(pc.length / spacing - 1e-12))
-                t = np.linspace(0.0, pc.length, n + 1)[1:]
-                pts = integrate_pieces(pose[None, :], np.full(n, pc.curvature), pc.gear * t)
-                pose = pts[-1]
-                blocks_p.append(pts)
-                blocks_s.append(s_seg + t)
-                blocks_g.append(np.full(n, gear, dtype=np.int8))
-                blocks_i.append(np.full(n, pi, dtype=np.intp))
-                s_seg += pc.length
-            seg_s = np.concatenate(blocks_s)
-            poses.append(np.concatenate(blocks_p))
+            seg_poses, seg_s, seg_gear, seg_piece, s_seg = _sample_segment(seg, spacing)
+            poses.append(seg_poses)
             s_list.append(s_total + seg_s)
             sa_list.append(s_act + seg_s)
-            gear_list.append(np.concatenate(blocks_g))
-            piece_list.append(np.concatenate(blocks_i))
+            gear_list.append(seg_gear)
+            piece_list.append(seg_piece)
             meta.append((ai, si, int(seg_s.shape[0]), name))
             s_total += s_seg
             s_act += s_seg
@@ -236,6 +210,44 @@ def sample_plan(plan: Plan, spacing: float = 0.01, *, merge_joins: bool = True) 
     if merge_joins and len(samples) > 1:
         samples = _merge_joins(samples)
     return samples
+
+
+def _sample_segment(seg, spacing: float):
+    """(poses (n, 3), s (n,), gear (n,), piece (n,), length) of one segment: its start, then
+    every piece at most `spacing` apart (a cusp repeats the pose in the new gear)."""
+    moving = [pc for pc in seg.pieces if pc.length > 0]
+    gear = moving[0].gear if moving else 1
+    pose = np.array(seg.start.as_tuple(), dtype=float)
+    blocks_p = [pose[None, :]]
+    blocks_s = [np.array([0.0])]
+    blocks_g = [np.array([gear], dtype=np.int8)]
+    blocks_i = [np.array([-1], dtype=np.intp)]
+    s_seg = 0.0
+    for pi, pc in enumerate(seg.pieces):
+        if pc.length <= 0:
+            continue
+        if pc.gear != gear:  # cusp: the same pose once more, in the new gear
+            gear = pc.gear
+            blocks_p.append(pose[None, :])
+            blocks_s.append(np.array([s_seg]))
+            blocks_g.append(np.array([gear], dtype=np.int8))
+            blocks_i.append(np.array([pi], dtype=np.intp))
+        n = max(1, math.ceil(pc.length / spacing - 1e-12))
+        t = np.linspace(0.0, pc.length, n + 1)[1:]
+        pts = integrate_pieces(pose[None, :], np.full(n, pc.curvature), pc.gear * t)
+        pose = pts[-1]
+        blocks_p.append(pts)
+        blocks_s.append(s_seg + t)
+        blocks_g.append(np.full(n, gear, dtype=np.int8))
+        blocks_i.append(np.full(n, pi, dtype=np.intp))
+        s_seg += pc.length
+    return (
+        np.concatenate(blocks_p),
+        np.concatenate(blocks_s),
+        np.concatenate(blocks_g),
+        np.concatenate(blocks_i),
+        s_seg,
+    )
 
 
 def _merge_joins(samples: PlanSamples) -> PlanSamples:

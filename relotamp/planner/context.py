@@ -17,6 +17,7 @@ import numpy as np
 from pydantic import ConfigDict, PrivateAttr
 
 from relotamp.geometry import ConvexPolygon, RobotFootprint, SweepChecker, angle_distance
+from relotamp.geometry.sweep import sweep_failure
 from relotamp.interfaces import (
     MotionPrimitive,
     ObstacleClearing,
@@ -335,11 +336,8 @@ class PlanningContext:
         inside, blocked = self.sweep(samples[None], state, carried, face)
         blocked = blocked[0].copy()
         blocked[list(ignore)] = False
-        if not inside[0]:
-            return False, "leaves the workspace"
-        if blocked.any():
-            return False, "hits " + ", ".join(self.names[i] for i in np.nonzero(blocked)[0])
-        return True, ""
+        why = sweep_failure(bool(inside[0]), blocked, self.names)
+        return not why, why
 
     #: how far the robot must be able to back off a pushing pose for it to count as
     #: approachable (about one transit step)

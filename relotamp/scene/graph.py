@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from relotamp.errors import InputError
+from relotamp.geometry.sweep import sweep_failure
 from relotamp.plan.model import second_push
 from relotamp.scene.model import GraphEdge, GraphVertex
 
@@ -78,12 +79,7 @@ def _infeasible_rows(ctx, graph, cached_pushes):
         finite = bool(np.isfinite(batch.length[i]))
         if finite and batch.inside[i] and not hits[i].any():
             continue  # feasible: already an edge
-        if not finite:
-            reason = "no Dubins path"
-        elif not batch.inside[i]:
-            reason = "leaves the workspace"
-        else:
-            reason = "hits " + ", ".join(ctx.names[j] for j in np.flatnonzero(hits[i]))
+        reason = sweep_failure(bool(batch.inside[i]), hits[i], ctx.names) if finite else "no Dubins path"
         out.append(
             (
                 int(src[i]),

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from relotamp.geometry.sweep import sweep_failure
 from relotamp.interfaces import PrerelocationProblem, PrerelocationResult
 from relotamp.interfaces.state import WorldState
 from relotamp.planner.context import PlanningContext
@@ -83,11 +84,29 @@ def _sweep_free(
         samples = ctx.primitive.sample_batch(start[None], np.array([word]), segs[None], ctx.rho_push, ctx.graph_spacing)
         ins, blk = ctx.sweep(samples, state, obj, face)
         inside, blocked = bool(ins[0]), blk[0]
-    if not inside:
-        return False, "leaves the workspace"
-    if blocked.any():
-        return False, "hits " + ", ".join(ctx.names[i] for i in np.nonzero(blocked)[0])
-    return True, ""
+    why = sweep_failure(inside, blocked, ctx.names)
+    return not why, why
+
+
+def _push_length(ctx, label, value, start, end, face, world, j, problems: list[str]) -> float:
+    """The length of one push (P1 or P2) of a result, inf when it is malformed or does not
+    end at `end`; what is wrong with it goes to `problems`."""
+    path = _path(ctx, label, value, problems)
+    if path is None:
+        return math.inf
+    word, segs = path
+    reached = _end_of(ctx, start, word, segs)
+    dp, dth = _pose_gap(reached, end)
+    if dp > POSE_TOL or dth > POSE_TOL:
+        problems.append(f"{label} ends at {_fmt(reached)}, not at {_fmt(end)} (off by {dp:.2e} m, {dth:.2e} rad)")
+        return math.inf
+    length, _ = ctx.primitive.word_length(start[None], end[None], word, ctx.rho_push)
+    if not math.isclose(float(length[0]), float(segs.sum()), rel_tol=1e-9, abs_tol=1e-6):
+        problems.append(f"{label} segments sum to {segs.sum():.6f} m but the word's length is {length[0]:.6f} m")
+    ok, why = _sweep_free(ctx, world, start, end, word, segs, j, face)
+    if not ok:
+        problems.append(f"{label} (face {face}) is not collision-free: it {why}")
+    return float(length[0])
 
 
 def prerelocation_problems(
@@ -156,29 +175,10 @@ def prerelocation_problems(
     arrival = ctx.pushing_poses(j, o_pre)[k]
     depart = ctx.pushing_poses(j, o_pre)[b]
     at_pre = state.with_object(j, o_pre)
-    lengths = []
-    for label, value, start, end, face, world in (
-        ("P1", result.p1, np.asarray(problem.start_pose, float), arrival, k, state),
-        ("P2", result.p2, depart, np.asarray(problem.goal_pose, float), b, at_pre),
-    ):
-        path = _path(ctx, label, value, problems)
-        if path is None:
-            lengths.append(math.inf)
-            continue
-        word, segs = path
-        reached = _end_of(ctx, start, word, segs)
-        dp, dth = _pose_gap(reached, end)
-        if dp > POSE_TOL or dth > POSE_TOL:
-            problems.append(f"{label} ends at {_fmt(reached)}, not at {_fmt(end)} (off by {dp:.2e} m, {dth:.2e} rad)")
-            lengths.append(math.inf)
-            continue
-        length, _ = ctx.primitive.word_length(start[None], end[None], word, ctx.rho_push)
-        lengths.append(float(length[0]))
-        if not math.isclose(float(length[0]), float(segs.sum()), rel_tol=1e-9, abs_tol=1e-6):
-            problems.append(f"{label} segments sum to {segs.sum():.6f} m but the word's length is {length[0]:.6f} m")
-        ok, why = _sweep_free(ctx, world, start, end, word, segs, j, face)
-        if not ok:
-            problems.append(f"{label} (face {face}) is not collision-free: it {why}")
+    lengths = [
+        _push_length(ctx, "P1", result.p1, np.asarray(problem.start_pose, float), arrival, k, state, j, problems),
+        _push_length(ctx, "P2", result.p2, depart, np.asarray(problem.goal_pose, float), b, at_pre, j, problems),
+    ]
     total = sum(lengths)
     cost = result.cost
     if not isinstance(cost, int | float | np.floating) or not math.isfinite(cost):
