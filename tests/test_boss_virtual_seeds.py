@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 import pytest
-from relotamp_drake_prerelocation.optimizer import DrakePrerelocation
+from relotamp_drake_prerelocation.optimizer import DrakePrerelocation, _Run
 from relotamp_drake_prerelocation.seeds import boss_seeds, rotated_goal
 
 from relotamp.bench.claims import diagnose, seed_rows, summarise, summary_rows
@@ -118,7 +118,8 @@ def test_the_optimiser_solves_an_edge_that_had_no_seed(edge):
             p.start_pose, p.goal_pose, X_OR[p.start_face], X_OR[b], ctx.rho_push, True, ctx.resolution
         )
     ]
-    lo, hi = DrakePrerelocation()._geometry_of(ctx, ctx.start_state, 0).box
+    opt = DrakePrerelocation()
+    lo, hi = opt._geometry_of(_Run(opt.memo_size), ctx, ctx.start_state, 0).box
     inside = [z for z in made if np.all((lo <= z) & (z <= hi))]
     assert len(inside) < len(made) and len(runs) == len(inside)
     assert all(np.all((lo <= r["seed_pose"]) & (r["seed_pose"] <= hi)) for r in runs)

@@ -12,7 +12,7 @@ import pytest
 from cli_helpers import run_cli
 from conftest import DATA
 from relotamp_drake_prerelocation.model import PrerelocationProgram
-from relotamp_drake_prerelocation.optimizer import DrakePrerelocation
+from relotamp_drake_prerelocation.optimizer import DrakePrerelocation, _Run
 from relotamp_drake_prerelocation.seeds import boss_seeds, rotated_goal
 from relotamp_drake_prerelocation.words import CSC_TURNS, csc
 from relotamp_dubins.primitive import DubinsPrimitive
@@ -247,7 +247,7 @@ def test_csc_words_match_the_primitive():
 
 def _program(ctx, k, l_face, b, obstacles=((0.8, 2.8), (1.5, 1.2))):
     opt = DrakePrerelocation()
-    geo = opt._geometry_of(ctx, ctx.start_state, 0)
+    geo = opt._geometry_of(_Run(opt.memo_size), ctx, ctx.start_state, 0)
     X_OR = ctx.pushing_poses(0, np.zeros(3))
     p = problem(ctx, k, l_face)
     return PrerelocationProgram(
