@@ -24,6 +24,8 @@ class Issue:
     path: str
     message: str
     line: int | None = None
+    #: how many problems this issue stands for ("... and 40 more overlapping pairs": 40)
+    count: int = 1
 
     def format(self, source: str | None = None) -> str:
         where = source or ""
@@ -38,10 +40,19 @@ class TaskFileError(InputError):
     """A task file that cannot be loaded; carries every issue found, each with its place."""
 
     def __init__(self, source: str, issues: list[Issue]):
+        from relotamp.limits import current
+
         self.source = source
         self.issues = list(issues)
-        lines = "\n".join("  " + i.format(source) for i in self.issues)
-        super().__init__(f"{source}: {len(self.issues)} problem(s)\n{lines}")
+        cap = current().max_reported_issues
+        keep = [k < cap or i.count > 1 for k, i in enumerate(self.issues)]  # summaries always
+        shown = [i for i, kept in zip(self.issues, keep, strict=True) if kept]
+        hidden = sum(i.count for i, kept in zip(self.issues, keep, strict=True) if not kept)
+        lines = "\n".join("  " + i.format(source) for i in shown)
+        if hidden:
+            lines += f"\n  ... and {hidden} more (max_reported_issues)"
+        total = sum(i.count for i in self.issues)
+        super().__init__(f"{source}: {total} problem(s)\n{lines}")
 
 
 class PluginError(RelotampError):
@@ -56,4 +67,16 @@ class UnknownComponentError(PluginError, KeyError):
 
 
 class DuplicateComponentError(PluginError):
-    """Two plugins registered the same (kind, name)."""
+    """Two plugins registered the same (kind, name): a broken installation, exit code 2."""
+
+    exit_code = 2
+
+
+class ComponentError(RelotampError):
+    """A component (a plugin's optimiser, transit planner, sequencer...) raised during
+    planning, or returned something the planner cannot use: the run ends, exit code 1, and
+    the message names the component, its plugin and distribution, and what happened."""
+
+    def __init__(self, message: str, component: str = ""):
+        super().__init__(message)
+        self.component = component

@@ -37,6 +37,11 @@ ENV_STRICT = "RELOTAMP_STRICT_PLUGINS"
 ENV_EXTRA = "RELOTAMP_EXTRA_PLUGINS"
 
 
+#: what a plugin's import may raise and still be a plugin failure, not the host's: a module
+#: that calls sys.exit() or raises KeyboardInterrupt at import is reported and skipped
+_IMPORT_FAILURES = (Exception, SystemExit, KeyboardInterrupt)
+
+
 class PluginLoadWarning(UserWarning):
     """A plugin failed to load and was skipped."""
 
@@ -92,7 +97,7 @@ def load_plugins(
             version = ep.dist.version if ep.dist else "unknown"
             try:
                 module = ep.load()
-            except Exception as exc:  # noqa: BLE001 - any import failure must not take the host down
+            except _IMPORT_FAILURES as exc:  # any import failure must not take the host down
                 _fail(
                     f"relotamp plugin '{ep.name}' ({dist} {version}, {ep.value}) failed to load: "
                     f"{type(exc).__name__}: {exc}",
@@ -108,7 +113,7 @@ def load_plugins(
     for name in [s.strip() for s in os.environ.get(ENV_EXTRA, "").split(",") if s.strip()]:
         try:
             candidates.append((name, ENV_EXTRA, "-", importlib.import_module(name)))
-        except Exception as exc:  # noqa: BLE001 - as for entry points
+        except _IMPORT_FAILURES as exc:  # as for entry points
             _fail(
                 f"{ENV_EXTRA} plugin '{name}' failed to load: {type(exc).__name__}: {exc}", strict, result.failures, exc
             )

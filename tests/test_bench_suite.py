@@ -134,7 +134,8 @@ def test_one_crashing_run_never_stops_the_others(bad_plugins):
     assert records["test-exit"]["status"] == "crash" and records["test-exit"]["exit_code"] == 3
     assert "exited with code 3" in records["test-exit"]["message"]
     raised = records["test-raise"]
-    assert raised["status"] == "crash" and raised["message"] == "RuntimeError: boom in a plugin"
+    assert raised["status"] == "crash" and raised["message"].endswith("failed in run(): RuntimeError: boom in a plugin")
+    assert raised["message"].startswith("sequencer 'test-raise' (plugin ")  # the component is named
     assert raised["n_objects"] == 3 and "boom" in raised["traceback"]
     ok = records["relopush-b"]
     assert ok["status"] == "success" and ok["pushing_length"] > 0 and ok["n_actions"] > 0

@@ -40,6 +40,7 @@ from typing import Any
 
 import numpy as np
 
+from relotamp import clock
 from relotamp.interfaces import FailureReach, PrerelocationOptimizer, PrerelocationProblem, PrerelocationResult
 from relotamp.planner.context import PlanningContext
 from relotamp.planner.prerelocation_bounds import departure_face_bounds
@@ -295,7 +296,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
         seen = set()
         last = z
         for _ in range(rounds or self.max_rounds):
-            if time.monotonic() >= self._deadline:
+            if clock.passed(self._deadline):  # on the run's clock
                 out.status = TIMED_OUT
                 break
             seen.add(words)
@@ -535,7 +536,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
         # clipped image, as a construction's seed is (measured: hardly ever verified)
         seeds = [s for s in seeds if not s.virtual or _in_box(s.z, geo.box)]
         for seed in seeds:
-            if time.monotonic() >= deadline:
+            if clock.passed(deadline):  # on the run's clock
                 work.timed_out = True
                 break
             t1, c1 = time.monotonic(), time.process_time()

@@ -30,6 +30,7 @@ import time
 
 import numpy as np
 
+from relotamp import clock
 from relotamp.interfaces.segments import PathPiece, integrate_pieces, sample_pieces
 from relotamp.interfaces.transit_planner import TransitPlanner, TransitQuery, TransitResult
 from relotamp_hybrid_astar.reeds_shepp import _make_path, _solve, reeds_shepp_distance, reeds_shepp_path
@@ -390,7 +391,7 @@ class _Search:
         return out.astype(bool).reshape(len(poses))
 
     def _timed_out(self) -> bool:
-        return self.deadline is not None and time.monotonic() > self.deadline
+        return self.deadline is not None and clock.time_left(self.deadline) < 0  # the run's clock
 
     def _shot(self, pose, path=None):
         """Collision-checked Reeds-Shepp pieces from `pose` to the goal, or None.

@@ -10,21 +10,27 @@ Hand-written because no library reads this format.
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Any
 
+from relotamp import limits
 from relotamp.errors import Issue, TaskFileError
+from relotamp.inputs import read_text_input
 from relotamp.interfaces.task_loader import TaskLoader
 
 BLOCK_SIDE = 0.15
 SECTIONS = ("mo", "robot", "goal", "assign")
 
 
+#: a decimal number as the published files write them (no '1_0', 'inf', 'nan' or hex)
+_NUMBER_RE = re.compile(r"[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?", re.ASCII)
+
+
 def _number(text: str, what: str, source: str, line: int) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise TaskFileError(source, [Issue(what, f"expected a number, got {text!r}", line)]) from None
+    if not _NUMBER_RE.fullmatch(text):
+        raise TaskFileError(source, [Issue(what, f"expected a decimal number, got {text[:40]!r}", line)])
+    value = float(text)
     if not math.isfinite(value):
         raise TaskFileError(source, [Issue(what, f"expected a finite number, got {text!r}", line)])
     return value
@@ -66,7 +72,11 @@ def parse_line(text: str, source: str = "<relopush>", line: int = 1) -> dict[str
 
     def records(key: str, width: int) -> list[list[str]]:
         out = []
+        lim = limits.current()
         for k, rec in enumerate(r for r in found[key].split(";") if r.strip()):
+            if k >= lim.max_objects:
+                message = limits.limit_error(f"the number of {key} records", "larger", "max_objects", lim.max_objects)
+                raise TaskFileError(source, [Issue(key, message, line)])
             fields = rec.split(",")
             if len(fields) != width:
                 raise TaskFileError(
@@ -89,6 +99,10 @@ def parse_line(text: str, source: str = "<relopush>", line: int = 1) -> dict[str
         value = _number(text, where, source, line)
         if value != int(value) or value < 3:
             raise TaskFileError(source, [Issue(where, f"n_side must be an integer >= 3, got {text!r}", line)])
+        lim = limits.current()
+        if value > lim.max_polygon_vertices:
+            message = limits.limit_error("n_side", text, "max_polygon_vertices", lim.max_polygon_vertices)
+            raise TaskFileError(source, [Issue(where, message, line)])
         return int(value)
 
     objects, shapes = [], {}
@@ -119,10 +133,7 @@ def parse_line(text: str, source: str = "<relopush>", line: int = 1) -> dict[str
 
 def read_lines(path: Path) -> list[str]:
     """Non-empty lines of a ReloPush file (the published files have no trailing newline)."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise TaskFileError(str(path), [Issue("", "not a text file (not UTF-8)")]) from None
+    text = read_text_input(path, "ReloPush text file")  # drops a byte-order mark; InputError if unreadable
     return [ln for ln in text.splitlines() if ln.strip()]
 
 

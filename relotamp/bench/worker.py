@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from relotamp import __version__
+from relotamp.errors import ComponentError
 from relotamp.interfaces.bench_runner import RunSpec
 
 RECORD_FORMAT = "relotamp-bench-record/1"
@@ -77,6 +78,7 @@ def base_record(spec: RunSpec, runner: str) -> dict[str, Any]:
         "method": spec.method,
         "seed": spec.seed,
         "budget": float(spec.budget),
+        "budget_clock": spec.budget_clock,
         "status": "crash",
         "message": None,
         "planning_time": None,
@@ -136,7 +138,7 @@ def _plan_into(record: dict[str, Any], task: Any, spec: RunSpec) -> None:
     from relotamp.planner.planner import plan_task, search_stats
 
     wall0, cpu0 = time.monotonic(), time.process_time()
-    result = plan_task(task, method=spec.method, budget=spec.budget, seed=spec.seed)
+    result = plan_task(task, method=spec.method, budget=spec.budget, seed=spec.seed, budget_clock=spec.budget_clock)
     wall, cpu = time.monotonic() - wall0, time.process_time() - cpu0
     # counts, times, and where the CPU went: search.phases / search.optimizers (docs/plan-files.md)
     record["search"] = search_stats(result.context).model_dump()
@@ -187,7 +189,8 @@ def run_spec(spec: RunSpec, runner: str = "inprocess", started_file: Path | None
     except Exception as exc:  # noqa: BLE001 - one bad run must not stop the benchmark
         record.update(
             status="crash",
-            message=f"{type(exc).__name__}: {exc}",
+            # a ComponentError already names the component and the exception it raised
+            message=str(exc) if isinstance(exc, ComponentError) else f"{type(exc).__name__}: {exc}",
             traceback=traceback.format_exc(limit=-8),
         )
         if record["n_objects"] is None:

@@ -5,9 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
-from relotamp.cli.common import err, out, progress_bar, reports_errors
+from relotamp.cli.common import check_output_path, err, out, progress_bar, reports_errors
 from relotamp.errors import InputError
 
 
@@ -25,6 +26,8 @@ def bench_plan(
     from relotamp.bench.planning import append_jsonl, parse_range, run_benchmark, sources_for, summarise
 
     method_list = [m.strip() for m in methods.split(",") if m.strip()]
+    if output is not None:
+        check_output_path(output, False, "--out", append=True)  # before any run
     rng = parse_range(instances)
     total = sum(len(sources_for(s, rng)) for s in sets) * len(method_list)
     if total == 0:
@@ -54,7 +57,10 @@ def bench_plan(
     out.print(table)
     crashes = [r for r in records if r["status"] in ("crash", "rejected")]
     for r in crashes:
-        err.print(f"[red]{r['status']}[/] {r['source']} {r['method']}: {r.get('message', '')}", highlight=False)
+        err.print(
+            f"[red]{r['status']}[/] {escape(str(r['source']))} {escape(str(r['method']))}: {escape(str(r.get('message', '')))}",
+            highlight=False,
+        )
 
 
 @reports_errors
@@ -103,7 +109,7 @@ def bench_graph(
         t0 = time.perf_counter()
         inc = PTGraph(ctx, moved, cache)
         incremental.append(time.perf_counter() - t0)
-    table = Table(title=f"PT-graph of {task_file}")
+    table = Table(title=f"PT-graph of {escape(task_file)}")
     for col in ("build", "best (ms)", "median (ms)", "edges evaluated", "re-checked", "reused", "feasible edges"):
         table.add_column(col)
     table.add_row(

@@ -13,7 +13,8 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from relotamp.cli.common import err, out, progress_bar, reports_errors
+from relotamp.cli.common import check_output_path, err, out, progress_bar, reports_errors
+from relotamp.cli.plan_commands import check_budget
 from relotamp.errors import InputError, UnknownComponentError
 
 #: the paper's comparison, the default `--methods`
@@ -97,7 +98,14 @@ def _make_runner(name: str, jobs: int, grace: float, ray_address: str | None):
         raise InputError(f"runner '{name}': {exc}") from None
 
 
-def _plan_runs(scenarios: list[Any], methods: list[str], instances: range, seeds: list[int], budget: float):
+def _plan_runs(
+    scenarios: list[Any],
+    methods: list[str],
+    instances: range,
+    seeds: list[int],
+    budget: float,
+    budget_clock: str = "wall",
+):
     """Instance-major order, so an interrupted benchmark covers every scenario and method."""
     from relotamp.interfaces.bench_runner import RunSpec
 
@@ -108,7 +116,9 @@ def _plan_runs(scenarios: list[Any], methods: list[str], instances: range, seeds
                 continue
             for method in methods:
                 for seed in seeds:
-                    specs.append(RunSpec(sc.name, i, method, seed, budget, task_source=sc.source(i)))
+                    specs.append(
+                        RunSpec(sc.name, i, method, seed, budget, task_source=sc.source(i), budget_clock=budget_clock)
+                    )
     return specs
 
 
@@ -157,6 +167,9 @@ def bench(
         None, "--instances", help="START:STOP of each scenario (default 0:100; --quick 0:3)"
     ),
     budget: float | None = typer.Option(None, "--budget", help="seconds per run (default 1200; --quick 60)"),
+    budget_clock: str = typer.Option(
+        "wall", "--budget-clock", help="what --budget measures: 'wall' or 'cpu' time of each run (see `plan`)"
+    ),
     seeds: str = typer.Option("0", "--seeds", help="comma-separated planner seeds, or START:STOP"),
     runner: str = typer.Option("local", "--runner", help="local (a pool of processes) or ray"),
     ray_address: str | None = typer.Option(None, "--ray-address", help="HEAD:6379 of a Ray cluster (--runner ray)"),
@@ -178,8 +191,7 @@ def bench(
 
     defaults = QUICK if quick else FULL
     budget = defaults["budget"] if budget is None else budget
-    if budget <= 0:
-        raise InputError(f"--budget must be positive, got {budget:g}")
+    check_budget(budget, budget_clock)
     if grace < 0:
         raise InputError(f"--grace must be non-negative, got {grace:g}")
     if jobs is None and runner == "local":
@@ -196,10 +208,11 @@ def bench(
     for sc in scenario_list:
         if sc.n_instances < rng.stop:
             err.print(f"note: {escape(sc.name)} has {sc.n_instances} instances; running {rng.start}:{sc.n_instances}")
-    specs = _plan_runs(scenario_list, method_list, rng, seed_list, budget)
+    specs = _plan_runs(scenario_list, method_list, rng, seed_list, budget, budget_clock)
     if not specs:
         raise InputError(f"no runs selected: the scenarios have no instances in {rng.start}:{rng.stop}")
     directory = out_dir or Path(f"{DEFAULT_OUT}-quick" if quick else DEFAULT_OUT)
+    check_output_path(directory, True, "--out", directory=True)  # before any run
     bench_runner = _make_runner(runner, jobs, grace, ray_address)
 
     with Ledger(directory) as ledger:
@@ -229,6 +242,7 @@ def bench(
                 "instances": f"{rng.start}:{rng.stop}",
                 "seeds": seed_list,
                 "budget": budget,
+                "budget_clock": budget_clock,
                 "grace": grace,
                 "runner": runner,
                 "ray_address": ray_address,

@@ -6,9 +6,10 @@ import json
 from pathlib import Path
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
-from relotamp.cli.common import err, out, progress_bar, reports_errors
+from relotamp.cli.common import check_output_path, err, out, progress_bar, reports_errors
 from relotamp.errors import InputError
 
 
@@ -41,6 +42,8 @@ def bench_claims(
 
     if not sources:
         raise InputError("give at least one task source (or --from FILE)")
+    if output is not None:
+        check_output_path(output, False, "--out", append=True)  # before any run
     if budget <= 0:
         raise InputError(f"--budget must be positive, got {budget}")
     if jobs < 1:
@@ -79,7 +82,9 @@ def _read(path: Path) -> tuple[list[dict], list[dict]]:
             record = json.loads(line)
         except json.JSONDecodeError:
             if n == len(lines):
-                err.print(f"[yellow]warning:[/] {path}:{n}: skipped a truncated last line", highlight=False)
+                err.print(
+                    f"[yellow]warning:[/] {escape(str(path))}:{n}: skipped a truncated last line", highlight=False
+                )
                 continue
             raise InputError(f"{path}:{n}: not a JSON record") from None
         kind = record.get("record") if isinstance(record, dict) else None

@@ -47,8 +47,12 @@ def _version(value: bool) -> None:
 @app.callback()
 def main(
     version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="print the version"),
+    debug: bool = typer.Option(False, "--debug", help="print the traceback of an error (or set RELOTAMP_DEBUG=1)"),
 ) -> None:
     """relotamp command line."""
+    from relotamp.cli.common import set_debug
+
+    set_debug(debug)
     warnings.showwarning = _show_warning
 
 

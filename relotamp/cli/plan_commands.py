@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
-from relotamp.cli.common import err, out, reports_errors
+from relotamp.cli.common import Outputs, err, out, reports_errors
 from relotamp.errors import InputError
 
 
@@ -25,16 +27,16 @@ def parse_options(items: list[str]) -> dict[str, dict]:
     return options
 
 
-def _check_writable(path: Path | None, force: bool) -> None:
-    if path is not None and path.exists() and not force:
-        raise InputError(f"{path} exists; pass --force to overwrite it")
-
-
 @reports_errors
 def plan(
     task_file: str = typer.Argument(..., metavar="TASK", help="task file, or FILE.txt#N"),
     method: str | None = typer.Option(None, "--method", "-m", help="method preset (default: the task file's)"),
-    budget: float | None = typer.Option(None, "--budget", help="wall-clock budget in seconds"),
+    budget: float | None = typer.Option(None, "--budget", help="budget in seconds (wall time; see --budget-clock)"),
+    budget_clock: str = typer.Option(
+        "wall",
+        "--budget-clock",
+        help="what --budget measures: 'wall' time, or 'cpu' time of the process (the same plan on a busy machine)",
+    ),
     seed: int | None = typer.Option(None, "--seed", help="random seed"),
     output: Path | None = typer.Option(None, "-o", "--output", help="write the plan (JSON)"),
     trajectory: Path | None = typer.Option(None, "--trajectory", help="write the robot trajectory (CSV)"),
@@ -53,15 +55,28 @@ def plan(
     ),
     force: bool = typer.Option(False, "--force", help="overwrite existing output files"),
 ) -> None:
-    """Plan a task; exit 0 for a verified plan, 1 when none was found, 2 for bad input."""
-    from relotamp.plan.io import save_plan
+    """Plan a task; exit 0 for a verified plan, 1 when none was found, 2 for bad input.
+
+    Every output is checked before planning and written only at the end, atomically: the
+    plan's outputs (-o, --trajectory, --html) only for a verified plan, --records and
+    --profile also when no plan was found."""
+    from relotamp.plan.io import plan_json
     from relotamp.plan.trajectory import trajectory_csv
     from relotamp.planner.planner import plan_task
     from relotamp.planner.records import write_records
     from relotamp.task.loader import load_task
 
-    for path in (output, trajectory, html, records, profile):
-        _check_writable(path, force)
+    check_budget(budget, budget_clock)
+    outputs = Outputs(force)
+    flags = (
+        (output, "-o"),
+        (trajectory, "--trajectory"),
+        (html, "--html"),
+        (records, "--records"),
+        (profile, "--profile"),
+    )
+    for path, flag in flags:
+        outputs.add(path, flag)
     if html is not None:  # an unknown viewer fails before planning
         from relotamp.cli.view_commands import create_viewer
 
@@ -83,43 +98,72 @@ def plan(
         import cProfile
 
         profiler = cProfile.Profile()
-    with err.status(f"planning {task.name or task_file} …", spinner="dots"):
-        if profiler is not None:
-            profiler.enable()
-        try:
-            result = plan_task(task, method=method, budget=budget, seed=seed, components=components, options=options)
-        finally:
+    with outputs:
+        with err.status(f"planning {escape(task.name or task_file)} …", spinner="dots"):
             if profiler is not None:
-                profiler.disable()
-    if profiler is not None:
-        profile.parent.mkdir(parents=True, exist_ok=True)
-        profiler.dump_stats(str(profile))
+                profiler.enable()
+            try:
+                result = plan_task(
+                    task,
+                    method=method,
+                    budget=budget,
+                    seed=seed,
+                    components=components,
+                    options=options,
+                    budget_clock=budget_clock,
+                )
+            finally:
+                if profiler is not None:
+                    profiler.disable()
+        profile_file = None
+        if profiler is not None:
+            with outputs.writing(profile) as profile_file:
+                profiler.dump_stats(str(profile_file))
+        if records is not None:
+            with outputs.writing(records) as tmp:
+                write_records(result.context.optimizer_records, tmp)
+        if result.plan is not None and result.verification is not None:
+            err.print(result.verification.summary() if hasattr(result.verification, "summary") else "", markup=False)
+        if not result.success:
+            err.print(f"[bold red]no plan:[/] {escape(result.message)}", highlight=False)
+            if result.verification is not None and not result.verification.ok:
+                err.print(result.verification.format(), markup=False, highlight=False)
+            _print_profile(profile, profile_file)
+            outputs.commit()
+            _print_records(records, result)
+            raise typer.Exit(1)
+        p = result.plan
+        out.print(summary_table(p, result))
+        out.print(phase_table(p))
+        _print_profile(profile, profile_file)
+        if output is not None:
+            outputs.write_text(output, plan_json(p))
+        if trajectory is not None:
+            outputs.write_text(trajectory, trajectory_csv(p))
+        if html is not None:
+            with outputs.writing(html) as tmp:
+                the_viewer.export_html(task, p, tmp, overwrite=True)
+        outputs.commit()
+    _print_records(records, result)
+    for path, what in ((output, "plan"), (trajectory, "trajectory"), (html, "HTML view")):
+        if path is not None:
+            out.print(f"{what} written to {path}", markup=False)
+
+
+def check_budget(budget: float | None, budget_clock: str = "wall") -> None:
+    """--budget and --budget-clock, checked before any work (for every command that plans)."""
+    from relotamp.clock import CLOCKS
+
+    if budget is not None and not (math.isfinite(budget) and budget > 0):
+        raise InputError(f"--budget must be positive and finite (seconds), got {budget:g}")
+    if budget_clock not in CLOCKS:
+        raise InputError(f"--budget-clock must be one of {', '.join(CLOCKS)}, got {budget_clock!r}")
+
+
+def _print_records(records: Path | None, result) -> None:
     if records is not None:
-        write_records(result.context.optimizer_records, records)
         n = len(result.context.optimizer_records)
-        out.print(f"{n} optimiser record{'s' if n != 1 else ''} written to {records}")
-    if result.plan is not None and result.verification is not None:
-        err.print(result.verification.summary() if hasattr(result.verification, "summary") else "")
-    if not result.success:
-        err.print(f"[bold red]no plan:[/] {result.message}", highlight=False)
-        if result.verification is not None and not result.verification.ok:
-            err.print(result.verification.format(), highlight=False)
-        _print_profile(profile)
-        raise typer.Exit(1)
-    p = result.plan
-    out.print(summary_table(p, result))
-    out.print(phase_table(p))
-    _print_profile(profile)
-    if output is not None:
-        save_plan(p, output, force=True)
-        out.print(f"plan written to {output}")
-    if trajectory is not None:
-        trajectory.parent.mkdir(parents=True, exist_ok=True)
-        trajectory.write_text(trajectory_csv(p), encoding="utf-8")
-        out.print(f"trajectory written to {trajectory}")
-    if html is not None:
-        the_viewer.export_html(task, p, html, overwrite=True)
-        out.print(f"HTML view written to {html}")
+        out.print(f"{n} optimiser record{'s' if n != 1 else ''} written to {records}", markup=False)
 
 
 def summary_table(p, result) -> Table:
@@ -239,11 +283,12 @@ def profile_top(path: Path, n: int = PROFILE_TOP) -> str:
     return "\n".join(lines[start:]).strip("\n")
 
 
-def _print_profile(path: Path | None) -> None:
+def _print_profile(path: Path | None, written: Path | None = None) -> None:
+    """The top entries of the profile at `written` (its temporary name), saved as `path`."""
     if path is not None:
         out.print(f"top {PROFILE_TOP} by cumulative time (cProfile slows planning down; see the CPU above):")
-        out.print(profile_top(path, PROFILE_TOP), markup=False, highlight=False, soft_wrap=True)
-        out.print(f"profile written to {path} (python -m pstats {path})")
+        out.print(profile_top(written or path, PROFILE_TOP), markup=False, highlight=False, soft_wrap=True)
+        out.print(f"profile written to {path} (python -m pstats {path})", markup=False)
 
 
 @reports_errors

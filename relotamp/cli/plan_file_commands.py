@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from relotamp.cli.common import out, reports_errors, write_new_file
+from relotamp.cli.common import check_output_path, out, reports_errors, write_new_file
 from relotamp.errors import InputError
 
 
@@ -41,6 +41,7 @@ def verify(
     1 if not, 2 if a file cannot be read.
     """
     from relotamp.plan.io import load_plan
+    from relotamp.plan.trajectory import PlanTooLarge
     from relotamp.plan.verifier import verify_plan
     from relotamp.task.loader import load_task
 
@@ -49,7 +50,10 @@ def verify(
     _positive("--spacing", spacing)
     the_task = load_task(task)
     the_plan = load_plan(plan)
-    report = verify_plan(the_task, the_plan, position_tol, heading_tol, spacing)
+    try:
+        report = verify_plan(the_task, the_plan, position_tol, heading_tol, spacing)
+    except PlanTooLarge as exc:  # a limit on input, not a verdict on the plan
+        raise InputError(f"{plan}: {exc}") from None
     if report.ok:
         out.print(f"{plan}: {report.summary()}", markup=False, highlight=False, soft_wrap=True)
         return
@@ -80,8 +84,7 @@ def export(
     if trajectory is None:
         raise InputError("nothing to export; give --trajectory FILE.csv")
     _positive("--spacing", spacing)
-    if trajectory.exists() and not force:  # fail before the work
-        raise InputError(f"{trajectory} exists; pass --force to overwrite it")
+    check_output_path(trajectory, force, "--trajectory")  # fail before the work
     try:
         samples = sample_plan(load_plan(plan), spacing)
     except ValueError as exc:  # e.g. a corrupt piece length too long to sample

@@ -28,4 +28,4 @@ def report(
         table.add_row(*row)
     out.print(table)
     for path in result.written:
-        out.print(f"wrote {path}", highlight=False, soft_wrap=True)
+        out.print(f"wrote {path}", markup=False, highlight=False, soft_wrap=True)

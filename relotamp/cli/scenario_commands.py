@@ -10,7 +10,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from relotamp.cli.common import err, out, progress_bar, reports_errors, write_new_file
+from relotamp.cli.common import Outputs, check_output_path, err, out, progress_bar, reports_errors
 from relotamp.errors import InputError, TaskFileError
 
 app = typer.Typer(
@@ -62,8 +62,8 @@ def draw_command(
     from relotamp.bench.scenarios import resolve_scenario
     from relotamp.figures import draw
 
-    if output.exists() and not force:
-        raise InputError(f"{output} exists; pass --force to overwrite it")
+    outputs = Outputs(force)
+    outputs.add(output, "-o")
     if not 10 <= dpi <= 1200:
         raise InputError(f"--dpi must be between 10 and 1200, got {dpi}")
     scenario = resolve_scenario(name)
@@ -75,7 +75,9 @@ def draw_command(
         task, title = scenario.nominal(), f"{scenario.name} (nominal, m = {scenario.n_objects})"
     else:
         task, title = scenario.task(instance), f"{scenario.name} #{instance}"
-    draw(task, None, output, overwrite=force, labels=labels, legend=legend, title=title, dpi=dpi, arrows=True)
+    with outputs, outputs.writing(output) as tmp:
+        draw(task, None, tmp, overwrite=True, labels=labels, legend=legend, title=title, dpi=dpi, arrows=True)
+        outputs.commit()
     out.print(f"figure written to {output}", markup=False, highlight=False)
 
 
@@ -96,8 +98,7 @@ def export_command(
     indices = [i for i in parse_range(instances) if 0 <= i < scenario.n_instances]
     if not indices:
         raise InputError(f"--instances {instances}: none of them exists; {scenario.name} has {scenario.n_instances}")
-    if output.exists() and not output.is_dir():
-        raise InputError(f"{output} exists and is not a directory")
+    check_output_path(output, force, "-o", directory=True)
     stem = Path(scenario.name).stem if not scenario.registered else scenario.name
     targets = {i: output / f"{stem}_{i:03d}.yaml" for i in indices}
     existing = [str(t) for t in targets.values() if t.exists()]
@@ -105,16 +106,23 @@ def export_command(
         more = f" and {len(existing) - 1} more" if len(existing) > 1 else ""
         raise InputError(f"{existing[0]}{more} exist; pass --force to overwrite")
     written, invalid = 0, 0
-    for i, target in targets.items():
-        try:
-            doc = scenario.document(i)
-        except TaskFileError as exc:
-            invalid += 1
-            err.print(f"[yellow]warning:[/] skipped invalid instance: {escape(str(exc))}", highlight=False)
-            continue
-        write_new_file(target, document_yaml(doc), force)
-        written += 1
-    out.print(f"wrote {written} task file(s) to {output}" + (f" ({invalid} invalid, skipped)" if invalid else ""))
+    with Outputs(force) as outputs:  # every file or none
+        for target in targets.values():
+            outputs.add(target, "-o")
+        for i, target in targets.items():
+            try:
+                doc = scenario.document(i)
+            except TaskFileError as exc:
+                invalid += 1
+                err.print(f"[yellow]warning:[/] skipped invalid instance: {escape(str(exc))}", highlight=False)
+                continue
+            outputs.write_text(target, document_yaml(doc))
+            written += 1
+        outputs.commit()
+    out.print(
+        f"wrote {written} task file(s) to {output}" + (f" ({invalid} invalid, skipped)" if invalid else ""),
+        markup=False,
+    )
     if not written:
         raise typer.Exit(2)
 
@@ -147,8 +155,7 @@ def generate_command(
     params = LayoutParams(objects, layouts, perturbations, seed)
     checking = _parse_check(check, budget, jobs)
     scenario = gen.generated_scenario(params, name or gen.default_name(params))
-    if output.exists() and not output.is_dir():
-        raise InputError(f"{output} exists and is not a directory")
+    check_output_path(output, force, "-o", directory=True)
     files, manifest_file = gen.instance_files(scenario, output), gen.manifest_path(output)
     existing = [str(p) for p in (*files.values(), manifest_file) if p.exists()]
     if existing and not force:
@@ -161,10 +168,15 @@ def generate_command(
             texts[i] = document_yaml(scenario.document(i))
             valid[i] = not task_issues(scenario.task(i))
             progress.update(bar, advance=1)
-    for i, path in files.items():
-        write_new_file(path, texts[i], force)
-    doc = gen.manifest(scenario, files, valid, checking)
-    gen.write_manifest(manifest_file, doc)
+    with Outputs(force) as outputs:  # every file and the manifest, or none
+        for i, path in files.items():
+            outputs.add(path, "-o")
+            outputs.write_text(path, texts[i])
+        doc = gen.manifest(scenario, files, valid, checking)
+        outputs.add(manifest_file, "-o")
+        with outputs.writing(manifest_file) as tmp:
+            gen.write_manifest(tmp, doc)
+        outputs.commit()
     out.print(
         f"wrote {len(files)} task file(s) and {manifest_file.name} to {output} ({layouts} layout(s) x "
         f"{perturbations} perturbation(s), m = {objects}, seed {seed}; {sum(valid.values())} valid)",

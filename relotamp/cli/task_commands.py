@@ -10,7 +10,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from relotamp.cli.common import err, out, reports_errors, write_new_file
+from relotamp.cli.common import Outputs, check_output_path, err, out, reports_errors
 from relotamp.errors import InputError, RelotampError, TaskFileError
 
 SCHEMA_FILES = {"task": "task.schema.json", "plan": "plan.schema.json"}
@@ -19,7 +19,8 @@ SCHEMA_FILES = {"task": "task.schema.json", "plan": "plan.schema.json"}
 def summary_table(task, source: str) -> Table:
     """A one-screen summary of a task."""
     r = task.robot
-    table = Table(title=f"{source}  ({task.name or 'unnamed task'})", title_justify="left", show_lines=False)
+    title = f"{escape(source)}  ({escape(task.name) if task.name else 'unnamed task'})"
+    table = Table(title=title, title_justify="left", show_lines=False)
     table.add_column("object")
     table.add_column("shape")
     table.add_column("start (x, y, θ)")
@@ -30,21 +31,22 @@ def summary_table(task, source: str) -> Table:
         g = task.goal(assignment[o.name])
         shape = f"square {o.shape.square:g} m" if o.shape.square else f"{len(o.shape.vertices)}-gon"
         table.add_row(
-            o.name,
+            escape(o.name),
             shape,
             f"{o.pose.x:.3f}, {o.pose.y:.3f}, {o.pose.theta:.3f}",
-            g.name,
+            escape(g.name),
             f"{g.pose.x:.3f}, {g.pose.y:.3f}, {g.pose.theta:.3f}",
         )
     table.caption = (
         f"workspace {task.workspace.width:g} x {task.workspace.height:g} m @ {task.workspace.resolution:g} m · "
         f"robot start ({r.start.x:.2f}, {r.start.y:.2f}, {r.start.theta:.2f}) · ρ_push {r.rho_push:.3f} m · "
-        f"ρ_transit {r.rho_transit:.3f} m · method {task.planner.method}, budget {task.planner.budget:g} s, seed {task.planner.seed}"
+        f"ρ_transit {r.rho_transit:.3f} m · method {escape(task.planner.method)}, budget {task.planner.budget:g} s, seed {task.planner.seed}"
     )
     table.caption_justify = "left"
     return table
 
 
+@reports_errors
 def validate(
     files: list[str] = typer.Argument(..., help="task files (YAML/JSON), or FILE.txt#N for entry N of a ReloPush file"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="print only errors and a count"),
@@ -107,7 +109,7 @@ def schema(
         if write:
             directory.mkdir(parents=True, exist_ok=True)
             path.write_text(text, encoding="utf-8")
-            out.print(f"wrote {path}")
+            out.print(f"wrote {path}", markup=False)
         elif not path.exists() or path.read_text(encoding="utf-8") != text:
             stale.append(str(path))
     if stale:
@@ -155,34 +157,42 @@ def import_relopush(
     check: bool = typer.Option(True, "--check/--no-check", help="validate each converted task"),
 ) -> None:
     """Convert ReloPush benchmark lines into relotamp task files (YAML)."""
+    from relotamp.inputs import check_input_file
     from relotamp.task.loader import find_task_loader, task_from_document
 
     if (index is None) == (not all_):
         raise InputError("give exactly one of --index N or --all")
-    if not file.exists():
-        raise InputError(f"{file}: no such file")
+    check_input_file(file, "ReloPush text file")
     loader = find_task_loader(file)
     count = loader.count(file)
+    if count == 0:
+        raise InputError(f"{file}: is empty; it holds no tasks")
     indices = range(count) if all_ else [index]
     if not all_ and not 0 <= index < count:
         raise InputError(f"{file}: entry {index} does not exist ({count} entries, 0 to {count - 1})")
+    check_output_path(output, force, "-o", directory=True)
     targets = [output / f"{file.stem}_{i:03d}.yaml" for i in indices]
     existing = [str(t) for t in targets if t.exists()]
     if existing and not force:
         more = f" and {len(existing) - 1} more" if len(existing) > 1 else ""
         raise InputError(f"{existing[0]}{more} exist; pass --force to overwrite")
+    outputs = Outputs(force)
+    for target in targets:
+        outputs.add(target, "-o")
     written, invalid = 0, 0
-    for i in indices:
-        doc, _ = loader.load(file, i)
-        target = output / f"{file.stem}_{i:03d}.yaml"
-        if check:
-            try:
-                task_from_document(doc, f"{file}#{i}", None, base_line=i + 1)
-            except TaskFileError as exc:
-                invalid += 1
-                err.print(
-                    f"[yellow]warning:[/] converted, but the task is invalid: {escape(str(exc))}", highlight=False
-                )
-        write_new_file(target, document_yaml(doc), force)
-        written += 1
-    out.print(f"wrote {written} task file(s) to {output}" + (f" ({invalid} invalid)" if invalid else ""))
+    with outputs:  # every file or none
+        for i in indices:
+            doc, _ = loader.load(file, i)
+            target = output / f"{file.stem}_{i:03d}.yaml"
+            if check:
+                try:
+                    task_from_document(doc, f"{file}#{i}", None, base_line=i + 1)
+                except TaskFileError as exc:
+                    invalid += 1
+                    err.print(
+                        f"[yellow]warning:[/] converted, but the task is invalid: {escape(str(exc))}", highlight=False
+                    )
+            outputs.write_text(target, document_yaml(doc))
+            written += 1
+        outputs.commit()
+    out.print(f"wrote {written} task file(s) to {output}" + (f" ({invalid} invalid)" if invalid else ""), markup=False)

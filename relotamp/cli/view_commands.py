@@ -10,7 +10,7 @@ from pathlib import Path
 
 import typer
 
-from relotamp.cli.common import err, out, reports_errors
+from relotamp.cli.common import Outputs, err, out, reports_errors
 from relotamp.errors import InputError
 
 CAMERAS = ("top", "3d")
@@ -142,9 +142,9 @@ def view(
     """
     if camera not in CAMERAS:
         raise InputError(f"--camera must be one of {', '.join(CAMERAS)}, got {camera!r}")
-    for target in (html, screenshot):
-        if target is not None and target.exists() and not force:
-            raise InputError(f"{target} exists; pass --force to overwrite it")
+    outputs = Outputs(force)
+    outputs.add(html, "--html")
+    outputs.add(screenshot, "--screenshot")
     size = _window_size(window) if screenshot is not None else None
     browser = _chromium() if screenshot is not None else None
     if serve is None:
@@ -160,13 +160,19 @@ def view(
         port=port,
         **({"landscape": landscape} if landscape is not None else {}),
     )
+    with outputs:  # both files or neither
+        page = None
+        if html is not None:
+            with outputs.writing(html) as page:
+                v.export_html(task, plan, page, overwrite=True)
+        if screenshot is not None:
+            with tempfile.TemporaryDirectory() as tmp, outputs.writing(screenshot) as png:
+                page = page if page is not None else v.export_html(task, plan, Path(tmp) / "view.html")
+                render_screenshot(browser, page, png, size)
+        outputs.commit()
     if html is not None:
-        v.export_html(task, plan, html, overwrite=force)
         out.print(f"HTML view written to {html}", markup=False, highlight=False)
     if screenshot is not None:
-        with tempfile.TemporaryDirectory() as tmp:
-            page = html if html is not None else v.export_html(task, plan, Path(tmp) / "view.html")
-            render_screenshot(browser, page, screenshot, size)
         out.print(f"screenshot written to {screenshot}", markup=False, highlight=False)
     if not serve:
         return
@@ -200,8 +206,8 @@ def draw(
     robot, paths coloured by kind, prerelocation poses; optionally the PT-graph."""
     from relotamp.figures import draw as draw_figure
 
-    if output.exists() and not force:
-        raise InputError(f"{output} exists; pass --force to overwrite it")
+    outputs = Outputs(force)
+    outputs.add(output, "-o")
     if not 10 <= dpi <= 1200:
         raise InputError(f"--dpi must be between 10 and 1200, got {dpi}")
     if infeasible and not graph:
@@ -209,17 +215,19 @@ def draw(
     if landscape is not None and plan_file is None:
         raise InputError("--landscape needs a PLAN with a prerelocation")
     task, plan = _load(task_file, plan_file)
-    draw_figure(
-        task,
-        plan,
-        output,
-        overwrite=force,
-        graph=graph,
-        infeasible=infeasible,
-        landscape=landscape,
-        labels=labels,
-        legend=legend,
-        title=title,
-        dpi=dpi,
-    )
+    with outputs, outputs.writing(output) as tmp:
+        draw_figure(
+            task,
+            plan,
+            tmp,
+            overwrite=True,
+            graph=graph,
+            infeasible=infeasible,
+            landscape=landscape,
+            labels=labels,
+            legend=legend,
+            title=title,
+            dpi=dpi,
+        )
+        outputs.commit()
     out.print(f"figure written to {output}", markup=False, highlight=False)

@@ -20,6 +20,9 @@ class RunSpec:
     budget: float
     #: a source `relotamp plan` accepts for the instance (recorded, for reproducing a run)
     task_source: str = ""
+    #: what `budget` measures: "wall" or "cpu" time of the worker (`relotamp.clock`); the
+    #: runner's hard kill at budget + grace stays on wall time
+    budget_clock: str = "wall"
 
     @property
     def key(self) -> str:
@@ -38,6 +41,7 @@ class RunSpec:
             seed=int(data["seed"]),
             budget=float(data["budget"]),
             task_source=str(data.get("task_source", "")),
+            budget_clock=str(data.get("budget_clock", "wall")),
         )
 
 

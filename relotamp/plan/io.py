@@ -14,7 +14,9 @@ from typing import Any
 
 from pydantic import ValidationError
 
+from relotamp import limits
 from relotamp.errors import InputError, Issue
+from relotamp.inputs import read_text_input
 from relotamp.plan.model import PLAN_SCHEMA_VERSION, Plan
 from relotamp.validation_messages import issue_from_error
 
@@ -39,6 +41,53 @@ def _reject_constant(name: str) -> float:
     raise _NonFinite(f"{name} is not allowed; plan numbers must be finite")
 
 
+#: longest integer literal in a plan file (a 64-bit seed has 20 digits)
+MAX_INT_DIGITS = 30
+
+
+def _bounded_int(text: str) -> int:
+    if len(text.lstrip("-")) > MAX_INT_DIGITS:
+        raise _NonFinite(f"an integer of {len(text)} digits is too long (at most {MAX_INT_DIGITS})")
+    return int(text)
+
+
+def _depth(data: Any) -> int:
+    """Nesting depth of a parsed JSON value (iterative: safe on any depth)."""
+    deepest, stack = 0, [(data, 1)]
+    while stack:
+        node, d = stack.pop()
+        if isinstance(node, dict | list):
+            deepest = max(deepest, d)
+            stack.extend((v, d + 1) for v in (node.values() if isinstance(node, dict) else node))
+    return deepest
+
+
+def _count_pieces(data: Any) -> int:
+    """Pieces of a parsed plan document, counted before validation (tolerant of any shape)."""
+    n = 0
+    actions = data.get("actions") if isinstance(data, dict) else None
+    for a in actions if isinstance(actions, list) else []:
+        segments = a.get("segments") if isinstance(a, dict) else None
+        for seg in segments if isinstance(segments, list) else []:
+            pieces = seg.get("pieces") if isinstance(seg, dict) else None
+            n += len(pieces) if isinstance(pieces, list) else 0
+    return n
+
+
+def check_plan_size(plan: Plan | dict, source: str) -> None:
+    """A plan within `max_plan_pieces` (the verifier's and exporter's time is linear in it)."""
+    lim = limits.current()
+    if isinstance(plan, dict):
+        pieces = _count_pieces(plan)
+    else:
+        pieces = sum(len(seg.pieces) for a in plan.actions for seg in a.segments)
+    if pieces > lim.max_plan_pieces:
+        raise InputError(
+            f"{source}: actions[*].segments[*].pieces: "
+            + limits.limit_error("the number of pieces", pieces, "max_plan_pieces", lim.max_plan_pieces)
+        )
+
+
 def _issue(err: dict[str, Any]) -> Issue:
     return issue_from_error(err, _MESSAGES)
 
@@ -48,11 +97,18 @@ def plan_from_document(data: Any, source: str) -> Plan:
     if not isinstance(data, dict):
         raise InputError(f"{source}: a plan file must hold a JSON object at the top level, got {type(data).__name__}")
     version = data.get("version", PLAN_SCHEMA_VERSION)
-    if version != PLAN_SCHEMA_VERSION:
+    if type(version) is not int or version != PLAN_SCHEMA_VERSION:  # true == 1 in Python
         raise InputError(
             f"{source}: plan schema version {version!r} is not supported "
             f"(this relotamp reads version {PLAN_SCHEMA_VERSION})"
         )
+    lim = limits.current()
+    if _depth(data) > lim.max_depth:
+        raise InputError(
+            f"{source}: "
+            + limits.limit_error("the nesting depth", f"more than {lim.max_depth}", "max_depth", lim.max_depth)
+        )
+    check_plan_size(data, source)  # before validating 200 000 pieces
     try:
         return Plan.model_validate(data)
     except ValidationError as exc:
@@ -64,22 +120,18 @@ def plan_from_document(data: Any, source: str) -> Plan:
 def load_plan(path: str | Path) -> Plan:
     """Read and validate a plan file; `InputError` with a clear message if that fails."""
     path = Path(path)
-    if not path.exists():
-        raise InputError(f"{path}: no such file")
-    if path.is_dir():
-        raise InputError(f"{path}: is a directory, expected a plan file (JSON)")
+    text = read_text_input(path, "plan file (JSON)")
+    lim = limits.current()
     try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a text file (expected a JSON plan)") from None
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    try:
-        data = json.loads(text, parse_float=_finite_float, parse_constant=_reject_constant)
+        data = json.loads(text, parse_float=_finite_float, parse_constant=_reject_constant, parse_int=_bounded_int)
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}:{exc.lineno}:{exc.colno}: not valid JSON: {exc.msg}") from None
     except _NonFinite as exc:
         raise InputError(f"{path}: not valid plan JSON: {exc}") from None
+    except RecursionError:
+        raise InputError(
+            f"{path}: " + limits.limit_error("the nesting depth", "too deep to read", "max_depth", lim.max_depth)
+        ) from None
     return plan_from_document(data, str(path))
 
 

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from relotamp import limits
 from relotamp.geometry.se2 import FloatArray, wrap_angle
 from relotamp.interfaces.segments import integrate_pieces
 from relotamp.plan.model import PUSH_KINDS, Plan
@@ -109,6 +110,10 @@ class PlanSamples:
         return buf.getvalue()
 
 
+class PlanTooLarge(ValueError):
+    """A plan that would need more samples than `max_plan_samples` (an input limit)."""
+
+
 def _check_spacing(spacing: float) -> float:
     spacing = float(spacing)
     if not (spacing > 0 and math.isfinite(spacing)):
@@ -150,9 +155,12 @@ def sample_plan(plan: Plan, spacing: float = 0.01, *, merge_joins: bool = True) 
         for seg in act.segments
         for pc in seg.pieces
     ]
-    if sum(steps) + 2 * len(steps) > MAX_SAMPLES:
-        raise ValueError(
-            f"the plan would need more than {MAX_SAMPLES} samples at {spacing} m spacing; is a piece length corrupt?"
+    max_samples = min(MAX_SAMPLES, limits.current().max_plan_samples)
+    needed = sum(steps) + 2 * len(steps)
+    if needed > max_samples:
+        raise PlanTooLarge(
+            f"the plan would need {needed} samples at {spacing:g} m spacing; the limit is {max_samples} "
+            f"(max_plan_samples; raise it with {limits.ENV_LIMITS}=max_plan_samples=N); is a piece length corrupt?"
         )
 
     poses: list[np.ndarray] = []

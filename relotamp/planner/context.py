@@ -15,9 +15,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from pydantic import ConfigDict, PrivateAttr
 
+from relotamp.clock import WALL, Clock, for_components
 from relotamp.geometry import ConvexPolygon, RobotFootprint, SweepChecker, angle_distance
 from relotamp.interfaces import MotionPrimitive, PathPiece, TransitPlanner, TransitQuery, TransitResult, sample_pieces
 from relotamp.plan.model import OptimizerStats, PhaseTime, SearchStats
+from relotamp.planner import guard
 from relotamp.planner.state import WorldState
 from relotamp.task.model import Task
 
@@ -148,6 +150,10 @@ class PlanningContext:
     #: the prerelocation screens of this run, when the sequencer turns them on (None: every
     #: prerelocation problem goes to the optimiser)
     prerelocation_screens: PrerelocationScreens | None = None
+    #: the clock `deadline` is on (`relotamp.clock`: wall by default, CPU with --budget-clock cpu)
+    clock: Clock = WALL
+    #: slot -> the registry entry of each component (names them in `ComponentError`s)
+    component_entries: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         t = self.task
@@ -184,10 +190,14 @@ class PlanningContext:
 
     # --- time -------------------------------------------------------------------------
     def time_left(self) -> float:
-        return self.deadline - time.monotonic()
+        return self.deadline - self.clock.now()
 
     def expired(self) -> bool:
-        return time.monotonic() >= self.deadline
+        return self.clock.now() >= self.deadline
+
+    def component_deadline(self) -> float:
+        """The deadline a component receives: a `time.monotonic()` value (`relotamp.clock`)."""
+        return for_components(self.clock, self.deadline)
 
     # --- objects ------------------------------------------------------------------------
     def vertices_at(self, index: int, pose: np.ndarray) -> np.ndarray:
@@ -366,7 +376,7 @@ class PlanningContext:
         at once saves the forward search its whole budget.  None when inconclusive."""
         probe = self.transit_planner.plan(
             replace(query, start=query.goal, goal=query.start, expansion_budget=self.PROBE_EXPANSIONS),
-            deadline=self.deadline,
+            deadline=self.component_deadline(),
         )
         if not probe.success and probe.reason == "no path exists in the search space":
             return TransitResult(
@@ -384,8 +394,12 @@ class PlanningContext:
         cached = self._transit_memo.get(key)
         if cached is not None:  # the same query in the same world: same answer
             return cached
-        with self.stats.phase("transit") as ph:
+        entry = self.component_entries.get("transit_planner")
+        with self.stats.phase("transit") as ph, guard.component_call(entry, "transit_planner", "plan()"):
             result = self._plan_transit(start, goal, state)
+        wrong = guard.transit_problem(result)
+        if wrong is not None:
+            raise guard.bad_result(entry, "transit_planner", "plan()", wrong)
         self.stats.transit_queries += 1
         self.stats.transit_failures += not result.success
         self.stats.transit_time += ph.wall
@@ -413,11 +427,11 @@ class PlanningContext:
         # full search's own (the same plans); only when the budget runs out is the goal
         # probed and the full search run.
         quick = self.transit_planner.plan(
-            replace(query, expansion_budget=self.PROBE_EXPANSIONS), deadline=self.deadline
+            replace(query, expansion_budget=self.PROBE_EXPANSIONS), deadline=self.component_deadline()
         )
         if quick.success or quick.expansions < self.PROBE_EXPANSIONS:  # solved, or not by budget
             return quick
         result = self._enclosed_probe(query)
         if result is None:
-            result = self.transit_planner.plan(query, deadline=self.deadline)
+            result = self.transit_planner.plan(query, deadline=self.component_deadline())
         return result

@@ -5,13 +5,16 @@ A plan is reported as a success only when the independent verifier accepts it.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from typing import Any, Literal
 
 from relotamp import __version__
-from relotamp.errors import InputError, UnknownComponentError
+from relotamp.clock import CLOCKS, clock
+from relotamp.errors import ComponentError, InputError, RelotampError, UnknownComponentError
 from relotamp.plan.model import PHASES, ComponentInfo, Plan, PlanMeta, SearchStats, compute_metrics, task_hash
+from relotamp.planner import guard
 from relotamp.planner.actions import pose2
 from relotamp.planner.context import PlanningContext
 from relotamp.planner.presets import KINDS, SLOT_KIND, MethodPreset
@@ -72,6 +75,13 @@ def _instantiate(registry: Registry, slot: str, name: str | None, preset: Method
         raise InputError(f"{kind.replace('_', ' ')} '{name}' rejected its options {opts}: {exc}") from None
     except ValueError as exc:
         raise InputError(f"{kind.replace('_', ' ')} '{name}': {exc}") from None
+    except RelotampError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a plugin's constructor may raise anything
+        raise ComponentError(
+            f"{guard.describe(entry, kind)} failed when created: {type(exc).__name__}: {exc}",
+            component=guard.describe(entry, kind),
+        ) from exc
     return component, entry
 
 
@@ -81,7 +91,9 @@ def build_context(task: Task, registry: Registry | None = None, **overrides: Any
     return _context(task, registry, **overrides)[0]
 
 
-def _context(task, registry=None, method=None, budget=None, seed=None, components=None, options=None):
+def _context(
+    task, registry=None, method=None, budget=None, seed=None, components=None, options=None, budget_clock="wall"
+):
     if registry is None:
         from relotamp.plugin_manager import default_registry
 
@@ -92,8 +104,11 @@ def _context(task, registry=None, method=None, budget=None, seed=None, component
     except UnknownComponentError as exc:
         raise InputError(str(exc)) from None
     budget = task.planner.budget if budget is None else budget
-    if budget <= 0:
-        raise InputError(f"the budget must be positive, got {budget}")
+    if not (math.isfinite(budget) and budget > 0):
+        raise InputError(f"the budget must be positive and finite (seconds), got {budget}")
+    if budget_clock not in CLOCKS:
+        raise InputError(f"the budget clock must be one of {', '.join(CLOCKS)}, got {budget_clock!r}")
+    run_clock = clock(budget_clock)
     seed = task.planner.seed if seed is None else seed
     ctx = PlanningContext(
         task=task,
@@ -101,7 +116,9 @@ def _context(task, registry=None, method=None, budget=None, seed=None, component
         transit_planner=built["transit_planner"][0],
         clearing=built["clearing"][0],
         prerelocation=built["optimizer"][0],
-        deadline=time.monotonic() + budget,
+        deadline=run_clock.deadline(budget),
+        clock=run_clock,
+        component_entries={slot: entry for slot, (_, entry) in built.items() if entry is not None},
         seed=seed,
         params={
             "primitive_name": preset.primitive,
@@ -177,6 +194,7 @@ def plan_task(
     options: dict[str, dict[str, Any]] | None = None,
     verify: bool = True,
     optimizer_records: RecordsKept = "used",
+    budget_clock: str = "wall",
 ) -> PlanResult:
     """Plan `task`; raises `InputError` for bad method/component names or options.
 
@@ -186,8 +204,9 @@ def plan_task(
     verifier's time is the plan's `metrics.search.phases["verification"]`."""
     _check_records_kept(optimizer_records)
     wall0, cpu0 = time.monotonic(), time.process_time()
-    ctx, preset, built = _context(task, registry, method, budget, seed, components, options)
-    outcome = built["sequencer"][0].run(ctx)
+    ctx, preset, built = _context(task, registry, method, budget, seed, components, options, budget_clock)
+    with guard.component_call(built["sequencer"][1], "sequencer", "run()"):
+        outcome = built["sequencer"][0].run(ctx)
     wall, cpu = time.monotonic() - wall0, time.process_time() - cpu0
     if not outcome.success:
         return PlanResult(False, None, outcome, None, preset, ctx)

@@ -15,6 +15,7 @@ import numpy as np
 
 from relotamp.interfaces import PathPiece, PrerelocationProblem, PrerelocationResult
 from relotamp.plan.model import Action
+from relotamp.planner import guard
 from relotamp.planner.actions import end_pose, push_action, segment, transit_action
 from relotamp.planner.context import PlanningContext, timed
 from relotamp.planner.prerelocation_bounds import prerelocation_lower_bound
@@ -124,12 +125,20 @@ def solve_prerelocation(
             known = screens.known_failure(ctx, state, problem, cap)
         if known is not None:
             return Capped(problem) if np.isfinite(known.within) else None
+    entry = ctx.component_entries.get("optimizer")
     with ctx.stats.phase("optimizer") as ph:
         below = getattr(ctx.prerelocation, "solve_below", None)  # optimisers that predate it lack it
         if np.isfinite(cap) and below is not None:
-            result = below(ctx, state, problem, ctx.deadline, cap)
+            call = "solve_below()"
+            with guard.component_call(entry, "optimizer", call):
+                result = below(ctx, state, problem, ctx.component_deadline(), cap)
         else:
-            result = ctx.prerelocation.solve(ctx, state, problem, ctx.deadline)
+            call = "solve()"
+            with guard.component_call(entry, "optimizer", call):
+                result = ctx.prerelocation.solve(ctx, state, problem, ctx.component_deadline())
+    wrong = guard.prerelocation_problem(result, ctx.bounds, len(ctx.polygons[problem.obj].vertices))
+    if wrong is not None:
+        raise guard.bad_result(entry, "optimizer", call, wrong)
     ctx.stats.optimizer_calls += 1
     ctx.stats.optimizer_time += ph.wall
     j, k, l_face = problem.obj, problem.start_face, problem.goal_face
@@ -430,8 +439,9 @@ def realize(ctx: PlanningContext, state: WorldState, cand: Candidate) -> tuple[S
                     return None, f"{ctx.names[b]} blocks {ctx.names[j]} but is already at its goal"
                 if ctx.clearing is None:
                     return None, "no clearing strategy configured"
-                with ctx.stats.phase("clearing"):
-                    res = ctx.clearing.clear(ctx, cur, b, keep_clear, j, k, ctx.deadline)
+                entry = ctx.component_entries.get("clearing")
+                with ctx.stats.phase("clearing"), guard.component_call(entry, "clearing", "clear()"):
+                    res = ctx.clearing.clear(ctx, cur, b, keep_clear, j, k, ctx.component_deadline())
                 if not res.success:
                     return None, f"cannot clear {ctx.names[b]} from {ctx.names[j]}'s way: {res.reason}"
                 legs, why = _transit_to(ctx, cur, res.push_start)

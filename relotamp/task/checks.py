@@ -6,6 +6,7 @@ from collections import Counter
 
 import numpy as np
 
+from relotamp import limits
 from relotamp.errors import Issue
 from relotamp.task.model import Task
 
@@ -69,51 +70,84 @@ def task_issues(task: Task) -> list[Issue]:
     w, h = task.workspace.width, task.workspace.height
     polys = [o.shape.polygon() for o in task.objects]
     start_v = [p.at(np.array(o.pose.as_tuple())) for p, o in zip(polys, task.objects, strict=True)]
-    for i, (o, verts) in enumerate(zip(task.objects, start_v, strict=True)):
-        if not polygons_inside_rect(verts[None], bounds)[0]:
-            issues.append(
-                Issue(
-                    f"objects[{i}].pose",
-                    f"object '{o.name}' at ({o.pose.x:.3f}, {o.pose.y:.3f}) is not inside the {w} x {h} m workspace",
-                )
+    outside = ~polygons_inside_rect(_padded(start_v), bounds)
+    for i in np.flatnonzero(outside):
+        o = task.objects[i]
+        issues.append(
+            Issue(
+                f"objects[{i}].pose",
+                f"object '{o.name}' at ({o.pose.x:.3f}, {o.pose.y:.3f}) is not inside the {w} x {h} m workspace",
             )
+        )
     assignment = task.resolved_assignment()
+    owner_of = {g: o for o, g in assignment.items()}
     obj_index = {o.name: i for i, o in enumerate(task.objects)}
-    goal_v = []
-    for gi, g in enumerate(task.goals):
-        owner = next(o for o, gn in assignment.items() if gn == g.name)
-        verts = polys[obj_index[owner]].at(np.array(g.pose.as_tuple()))
-        goal_v.append(verts)
-        if not polygons_inside_rect(verts[None], bounds)[0]:
-            issues.append(
-                Issue(
-                    f"goals[{gi}].pose",
-                    f"goal '{g.name}' (for object '{owner}') at ({g.pose.x:.3f}, {g.pose.y:.3f}) puts the object outside the {w} x {h} m workspace",
-                )
+    owners = [owner_of[g.name] for g in task.goals]
+    goal_v = [
+        polys[obj_index[owner]].at(np.array(g.pose.as_tuple())) for g, owner in zip(task.goals, owners, strict=True)
+    ]
+    outside = ~polygons_inside_rect(_padded(goal_v), bounds)
+    for gi in np.flatnonzero(outside):
+        g = task.goals[gi]
+        issues.append(
+            Issue(
+                f"goals[{gi}].pose",
+                f"goal '{g.name}' (for object '{owners[gi]}') at ({g.pose.x:.3f}, {g.pose.y:.3f}) puts the object outside the {w} x {h} m workspace",
             )
+        )
+    cap = limits.current().max_reported_issues
     for label, items, verts in (("objects", task.objects, start_v), ("goals", task.goals, goal_v)):
-        hits = _overlaps(verts, verts, polygons_overlap)
-        for i in range(len(items)):
-            for j in range(i + 1, len(items)):
-                if hits[i, j]:
-                    what = "objects overlap at their start poses" if label == "objects" else "goals overlap"
-                    issues.append(Issue(f"{label}[{j}].pose", f"{what}: '{items[i].name}' and '{items[j].name}'"))
+        pairs = overlapping_pairs(verts)
+        what = "objects overlap at their start poses" if label == "objects" else "goals overlap"
+        for i, j in pairs[:cap]:
+            issues.append(Issue(f"{label}[{j}].pose", f"{what}: '{items[i].name}' and '{items[j].name}'"))
+        if len(pairs) > cap:
+            more = len(pairs) - cap
+            issues.append(Issue(label, f"... and {more} more overlapping pairs", count=more))
     robot = task.robot
     footprint = RobotFootprint(rear=robot.rear, front=robot.front, width=robot.width).polygon
     robot_v = footprint.at(np.array(robot.start.as_tuple()))
     if not polygons_inside_rect(robot_v[None], bounds)[0]:
         issues.append(Issue("robot.start", "the robot footprint at its start pose is not inside the workspace"))
-    for o, hit in zip(task.objects, _overlaps([robot_v], start_v, polygons_overlap)[0], strict=True):
-        if hit:
-            issues.append(Issue("robot.start", f"the robot footprint at its start pose overlaps object '{o.name}'"))
+    hits = polygons_overlap(robot_v[None], _padded(start_v))[0]
+    for i in np.flatnonzero(hits):
+        issues.append(
+            Issue("robot.start", f"the robot footprint at its start pose overlaps object '{task.objects[i].name}'")
+        )
     return issues
 
 
-def _overlaps(a: list[np.ndarray], b: list[np.ndarray], polygons_overlap) -> np.ndarray:
-    """(len(a), len(b)) bool: one batched call when the polygons have equal vertex counts
-    (every benchmark room: a scenario checks thousands of tasks), else pair by pair."""
-    if len({len(v) for v in a}) == 1 and len({len(v) for v in b}) == 1:
-        return np.asarray(polygons_overlap(np.stack(a), np.stack(b)))
-    return np.array([[bool(polygons_overlap(p[None], q[None])[0, 0]) for q in b] for p in a], dtype=bool).reshape(
-        len(a), len(b)
-    )
+def _padded(verts: list[np.ndarray]) -> np.ndarray:
+    """(N, Kmax, 2): every polygon with its last vertex repeated up to the largest count
+    (the same convex polygon), so that one batched call checks them all."""
+    k = max(len(v) for v in verts)
+    return np.stack([v if len(v) == k else np.concatenate([v, np.repeat(v[-1:], k - len(v), axis=0)]) for v in verts])
+
+
+#: bounding boxes are grown by this much (m) before the spatial index is asked, so that
+#: every pair the exact test could flag (up to its tolerance) is a candidate
+BOX_SLACK = 1e-6
+
+
+def overlapping_pairs(verts: list[np.ndarray]) -> list[tuple[int, int]]:
+    """Every (i, j), i < j, in order, of polygons that overlap (`polygons_overlap`): a
+    spatial index (shapely's STRtree over bounding boxes) proposes the pairs whose boxes
+    meet and the exact batched test decides them; near-linear for spread-out objects."""
+    import shapely
+
+    from relotamp.geometry import polygons_overlap_paired
+
+    if len(verts) < 2:
+        return []
+    P = _padded(verts)
+    lo, hi = P.min(axis=1) - BOX_SLACK, P.max(axis=1) + BOX_SLACK
+    boxes = shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1])
+    a, b = shapely.STRtree(boxes).query(boxes)
+    keep = a < b
+    a, b = a[keep], b[keep]
+    if not len(a):
+        return []
+    order = np.lexsort((b, a))
+    a, b = a[order], b[order]
+    hit = polygons_overlap_paired(P[a], P[b])
+    return [(int(i), int(j)) for i, j in zip(a[hit], b[hit], strict=True)]

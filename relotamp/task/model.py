@@ -11,15 +11,58 @@ from __future__ import annotations
 import math
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
+from relotamp import limits
 from relotamp.task.angles import Angle
 
 SCHEMA_VERSION = 1
 
+#: fields whose numbers are not the task's to bound (free-form component options)
+_UNBOUNDED_FIELDS = frozenset({"options"})
+
+
+def _over(value: Any, bound: float, where: str = "") -> tuple[str, float] | None:
+    """(index path, number) of the first float in a number or (nested) list/tuple of numbers
+    whose magnitude is over `bound`; None when all are within."""
+    if isinstance(value, float):
+        return (where, value) if abs(value) > bound else None
+    if isinstance(value, list | tuple):
+        for i, v in enumerate(value):
+            found = _over(v, bound, f"{where}[{i}]")
+            if found is not None:
+                return found
+    return None
+
+
+def _in_range(value: float, field: str, low: float | None = None, high: float | None = None) -> float:
+    """`value` within the limits `low` (name min_resolution etc.) and `high`, else ValueError."""
+    lim = limits.current()
+    if low is not None and value < low:
+        name = "min_object_size" if field == "object size" else "min_resolution"
+        raise ValueError(f"{field} {value:g} m is below the limit of {low:g} m ({name})")
+    if high is not None and value > high:
+        raise ValueError(limits.limit_error(field, f"{value:g} m", "max_room_size", f"{lim.max_room_size:g} m"))
+    return value
+
 
 class _Model(BaseModel):
-    model_config = ConfigDict(strict=True, frozen=True, extra="forbid")
+    # allow_inf_nan=False: every float field (and list of floats) is finite
+    model_config = ConfigDict(strict=True, frozen=True, extra="forbid", allow_inf_nan=False)
+
+    @field_validator("*", mode="after")
+    @classmethod
+    def _bounded(cls, value: Any, info: ValidationInfo) -> Any:
+        """Every number of a task is finite and within `max_abs_number` (new fields too)."""
+        if info.field_name in _UNBOUNDED_FIELDS:
+            return value
+        lim = limits.current()
+        found = _over(value, lim.max_abs_number)
+        if found is not None:
+            where, number = found
+            what = f"the magnitude of {info.field_name}{where}"
+            raise ValueError(limits.limit_error(what, f"{number:g}", "max_abs_number", f"{lim.max_abs_number:g}"))
+        return value
 
 
 PositiveFloat = float  # documented positivity is enforced by Field(gt=0)
@@ -84,6 +127,16 @@ class Workspace(_Model):
     height: float = Field(5.2, gt=0, description="extent along y (m)")
     resolution: float = Field(0.1, gt=0, description="map resolution (m)")
 
+    @field_validator("width", "height")
+    @classmethod
+    def _room_size(cls, v: float, info: ValidationInfo) -> float:
+        return _in_range(v, f"the room's {info.field_name}", high=limits.current().max_room_size)
+
+    @field_validator("resolution")
+    @classmethod
+    def _resolution(cls, v: float) -> float:
+        return _in_range(v, "the resolution", low=limits.current().min_resolution)
+
     @property
     def bounds(self) -> tuple[float, float, float, float]:
         return (0.0, 0.0, self.width, self.height)
@@ -110,6 +163,14 @@ class Robot(_Model):
     )
     start: Pose2 = Field(default_factory=lambda: Pose2(x=0.5, y=0.4, theta=0.0))
 
+    @field_validator("wheelbase", "rear", "front", "width", "push_turning_radius", "transit_turning_radius")
+    @classmethod
+    def _length(cls, v: float | None, info: ValidationInfo) -> float | None:
+        if v is None:
+            return v
+        lim = limits.current()
+        return _in_range(v, f"the robot's {info.field_name}", low=lim.min_resolution, high=lim.max_room_size)
+
     @model_validator(mode="after")
     def _radii(self) -> Robot:
         for radius, steer, label in (
@@ -120,6 +181,8 @@ class Robot(_Model):
                 raise ValueError(f"give either {label}_turning_radius or max_steer_{label}, not both")
             if steer is not None and not (0.0 < steer < math.pi / 2):
                 raise ValueError(f"max_steer_{label} must be in (0, 90 deg), got {steer:.4f} rad")
+        for label, rho in (("push", self.rho_push), ("transit", self.rho_transit)):
+            _in_range(rho, f"the {label} turning radius", low=limits.current().min_resolution)
         return self
 
     @property
@@ -159,6 +222,16 @@ class Shape(_Model):
         if isinstance(data, int | float) and not isinstance(data, bool):
             return {"square": data}
         if isinstance(data, dict) and "vertices" in data and isinstance(data["vertices"], list):
+            lim = limits.current()
+            if len(data["vertices"]) > lim.max_polygon_vertices:
+                raise ValueError(
+                    limits.limit_error(
+                        "the number of vertices",
+                        len(data["vertices"]),
+                        "max_polygon_vertices",
+                        lim.max_polygon_vertices,
+                    )
+                )
             data = dict(data)
             data["vertices"] = [tuple(v) if isinstance(v, list) else v for v in data["vertices"]]
         return data
@@ -167,10 +240,16 @@ class Shape(_Model):
     def _one_of(self) -> Shape:
         if (self.square is None) == (self.vertices is None):
             raise ValueError("give exactly one of 'square' (side length) or 'vertices'")
+        lim = limits.current()
+        if self.square is not None:
+            _in_range(self.square, "object size", low=lim.min_object_size, high=lim.max_room_size)
         if self.vertices is not None:
             from relotamp.geometry import ConvexPolygon
 
             ConvexPolygon.from_vertices(self.vertices)  # raises ValueError with the reason
+            xs, ys = [v[0] for v in self.vertices], [v[1] for v in self.vertices]
+            _in_range(min(max(xs) - min(xs), max(ys) - min(ys)), "object size", low=lim.min_object_size)
+            _in_range(max(max(xs) - min(xs), max(ys) - min(ys)), "object size", high=lim.max_room_size)
         return self
 
     def polygon(self):
@@ -232,6 +311,23 @@ class Task(_Model):
         "or 'by_order'. Default: by_name when every object has a same-named goal, else by_order",
     )
     planner: PlannerSettings = Field(default_factory=PlannerSettings)
+
+    @field_validator("version", mode="before")
+    @classmethod
+    def _integer_version(cls, v: Any) -> Any:
+        if type(v) is not int:  # 1.0 and true compare equal to 1
+            raise ValueError(f"version must be the integer {SCHEMA_VERSION}, got {v!r}")
+        return v
+
+    @field_validator("objects", "goals", mode="before")
+    @classmethod
+    def _not_too_many(cls, v: Any, info: ValidationInfo) -> Any:
+        lim = limits.current()
+        if isinstance(v, list) and len(v) > lim.max_objects:
+            raise ValueError(
+                limits.limit_error(f"the number of {info.field_name}", len(v), "max_objects", lim.max_objects)
+            )
+        return v
 
     def resolved_assignment(self) -> dict[str, str]:
         """Object name -> goal name, after applying the default rule (not validated here)."""
