@@ -1,0 +1,2 @@
+objects:
+  - {name: b1, pose: [1.0, 2.0, "ninety deg"]}

@@ -1,0 +1,4 @@
+objects:
+  - {name: b1, pose: [1.0, 2.0, "ninety deg"]}
+goals:
+  - {name: –1, pose: [1.0, 3.0, 0]}

@@ -1,0 +1,4 @@
+objects:
+  - {name: b1, pose: [1.0, "two", 0]}
+goals:
+ 

@@ -1,0 +1,11 @@
+goals:
+- name: A
+  pose: [1.0, 4.2, 0]
+- name: B
+  pose: [1.0, 0.5, 0]
+objects:
+- name: A
+  pose: [1.0, 1.4, 0]
+- name: B
+  pose: [1.0, 2.6, 0]
+robot: .inf

@@ -1,0 +1,6 @@
+objects:
+  - {name: b1, pose: 999999999999999999999999999999992.0, 0]}
+  - {name: b1, pose: [2.0, 2.0, 0]}
+goa1e30[]name: g1, pose: [1.0, 3.0, 0]}
+  - {name: g2, pose: [2.0, 3.0, 0]}
+assignment: by_order

@@ -1,0 +1,1 @@
+# A small relotamp task

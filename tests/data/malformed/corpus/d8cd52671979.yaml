@@ -1,0 +1,11 @@
+goals:
+- name: B
+  pose: [1.0, 0.5, 0]
+name: .inf
+objects:
+- name: A
+  pose: [1.0, 1.4, 0]
+- name: B
+  pose: [1.0, 2.6, 0]
+robot: {}
+workspace: {height: 5.2, width: 2.0}

@@ -1,0 +1,7 @@
+objects:
+  - {name: b1, pose: [1.0, 2.0, 0]}
+  - {name: b1, pose: [2.0, 2.0, 0]}
+goals:
+  - {name: g1, pose: [1.0, - {name: g2, pose: [2.0, 3.0, 0]}
+  - {name: g1, pose: [1.0, - {name: g2, pose: [2.0, 3.0, 0]}
+assignment: by_order

@@ -1,0 +1,3 @@
+planner: {budget: .inf}
+objects: [{name: a, pose: [1, 1]}]
+goals: [{name: a, pose: [2, 2]}]

@@ -1,0 +1,3 @@
+name: café
+objects: [{name: a, pose: [1, 1]}]
+goals: [{name: a, pose: [2, 2]}]

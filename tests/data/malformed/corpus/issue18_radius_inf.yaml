@@ -1,0 +1,3 @@
+robot: {push_turning_radius: .inf}
+objects: [{name: a, pose: [1, 1]}]
+goals: [{name: a, pose: [2, 2]}]

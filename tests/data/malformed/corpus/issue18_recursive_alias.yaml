@@ -1,0 +1,3 @@
+a: &a [1, *a]
+objects: [{name: a, pose: [1, 1]}]
+goals: [{name: a, pose: [2, 2]}]

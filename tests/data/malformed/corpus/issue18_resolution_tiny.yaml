@@ -1,0 +1,3 @@
+workspace: {resolution: 1e-300}
+objects: [{name: a, pose: [1, 1]}]
+goals: [{name: a, pose: [2, 2]}]

@@ -1,0 +1,3 @@
+workspace: {width: 1e308}
+objects: [{name: a, pose: [1, 1]}]
+goals: [{name: a, pose: [2, 2]}]
