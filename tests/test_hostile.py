@@ -514,6 +514,19 @@ class NanTransit(TransitPlanner):
         return TransitResult(True, pieces=(PathPiece(float("nan"), 1, 1.0),), length=1.0)
 
 
+from relotamp_dubins.primitive import DubinsPrimitive
+
+
+class BadDubins(DubinsPrimitive):
+    def shortest(self, *args, **kwargs):
+        raise ValueError("no paths today")
+
+
+@hookimpl
+def relotamp_register_motion_primitives(registry):
+    registry.add("bad-dubins", BadDubins)
+
+
 @hookimpl
 def relotamp_register_optimizers(registry):
     registry.add("boom", Boom)
@@ -550,6 +563,15 @@ def test_optimizer_raising_in_solve_is_named(extra_plugin, tmp_path):
     assert "solve()" in text and not out.exists()
     debug = run_cli("--debug", "plan", ROOM, "-m", "relopush-b", "--optimizer", "boom")
     assert debug.exit_code == 1 and "Traceback" in debug.output and "kaboom" in debug.output
+
+
+def test_primitive_raising_inside_the_sequencer_is_the_one_named(extra_plugin, tmp_path):
+    extra_plugin("throwaway_faulty", FAULTY)
+    task = tmp_path / "t.yaml"
+    task.write_text(ROOM.read_text() + "\nplanner: {method: relopush-b, components: {primitive: bad-dubins}}\n")
+    result = run_cli("plan", task)
+    text = _bad(result, "motion primitive 'bad-dubins'", "throwaway_faulty", "ValueError: no paths today", code=1)
+    assert "called from sequencer 'dfs'" in text
 
 
 def test_optimizer_answer_outside_the_room_is_refused(extra_plugin):

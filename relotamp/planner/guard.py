@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import contextlib
 import math
-from collections.abc import Iterator
+import traceback
+from collections.abc import Iterable, Iterator
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -33,19 +34,40 @@ def describe(entry: ComponentEntry | None, kind: str, name: str | None = None) -
     )
 
 
+def _package(entry: ComponentEntry) -> str:
+    return (getattr(entry.factory, "__module__", None) or "").split(".")[0]
+
+
+def culprit(exc: BaseException, called: ComponentEntry | None, others: Iterable[Any] = ()) -> ComponentEntry | None:
+    """The component whose code raised `exc`: the innermost traceback frame in the package
+    of `called` or of one of `others` (a sequencer's exception may come from the motion
+    primitive it called); `called` when no frame is in any of them."""
+    candidates = [e for e in (called, *others) if e is not None and _package(e) not in ("", "relotamp")]
+    frames = [f.f_globals.get("__name__", "") for f, _ in traceback.walk_tb(exc.__traceback__)]
+    for module in reversed(frames):
+        top = module.split(".")[0]
+        found = [e for e in candidates if _package(e) == top]
+        if found:
+            return called if called in found else found[0]
+    return called
+
+
 @contextlib.contextmanager
-def component_call(entry: ComponentEntry | None, kind: str, call: str, name: str | None = None) -> Iterator[None]:
+def component_call(
+    entry: ComponentEntry | None, kind: str, call: str, name: str | None = None, others: Iterable[Any] = ()
+) -> Iterator[None]:
     """Run a call into a component; any exception but relotamp's own errors (which already
-    say what went wrong) becomes a `ComponentError` naming it."""
+    say what went wrong) becomes a `ComponentError` naming the component that raised it
+    (`culprit`: the called one, or one of `others` it called in turn)."""
     try:
         yield
     except RelotampError:
         raise
     except Exception as exc:  # noqa: BLE001 - a plugin may raise anything
-        raise ComponentError(
-            f"{describe(entry, kind, name)} failed in {call}: {type(exc).__name__}: {exc}",
-            component=describe(entry, kind, name),
-        ) from exc
+        blamed = culprit(exc, entry, others)
+        where = f"in {call}" if blamed is entry else f"(called from {describe(entry, kind, name)} {call})"
+        who = describe(blamed, blamed.kind if blamed is not None else kind, name)
+        raise ComponentError(f"{who} failed {where}: {type(exc).__name__}: {exc}", component=who) from exc
 
 
 def bad_result(

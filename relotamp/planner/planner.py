@@ -205,7 +205,8 @@ def plan_task(
     _check_records_kept(optimizer_records)
     wall0, cpu0 = time.monotonic(), time.process_time()
     ctx, preset, built = _context(task, registry, method, budget, seed, components, options, budget_clock)
-    with guard.component_call(built["sequencer"][1], "sequencer", "run()"):
+    others = ctx.component_entries.values()  # what the sequencer calls may be what failed
+    with guard.component_call(built["sequencer"][1], "sequencer", "run()", others=others):
         outcome = built["sequencer"][0].run(ctx)
     wall, cpu = time.monotonic() - wall0, time.process_time() - cpu0
     if not outcome.success:

@@ -130,11 +130,11 @@ def solve_prerelocation(
         below = getattr(ctx.prerelocation, "solve_below", None)  # optimisers that predate it lack it
         if np.isfinite(cap) and below is not None:
             call = "solve_below()"
-            with guard.component_call(entry, "optimizer", call):
+            with guard.component_call(entry, "optimizer", call, others=ctx.component_entries.values()):
                 result = below(ctx, state, problem, ctx.component_deadline(), cap)
         else:
             call = "solve()"
-            with guard.component_call(entry, "optimizer", call):
+            with guard.component_call(entry, "optimizer", call, others=ctx.component_entries.values()):
                 result = ctx.prerelocation.solve(ctx, state, problem, ctx.component_deadline())
     wrong = guard.prerelocation_problem(result, ctx.bounds, len(ctx.polygons[problem.obj].vertices))
     if wrong is not None:
@@ -440,7 +440,8 @@ def realize(ctx: PlanningContext, state: WorldState, cand: Candidate) -> tuple[S
                 if ctx.clearing is None:
                     return None, "no clearing strategy configured"
                 entry = ctx.component_entries.get("clearing")
-                with ctx.stats.phase("clearing"), guard.component_call(entry, "clearing", "clear()"):
+                others = ctx.component_entries.values()
+                with ctx.stats.phase("clearing"), guard.component_call(entry, "clearing", "clear()", others=others):
                     res = ctx.clearing.clear(ctx, cur, b, keep_clear, j, k, ctx.component_deadline())
                 if not res.success:
                     return None, f"cannot clear {ctx.names[b]} from {ctx.names[j]}'s way: {res.reason}"

@@ -40,7 +40,10 @@ def _in_range(value: float, field: str, low: float | None = None, high: float | 
     lim = limits.current()
     if low is not None and value < low:
         name = "min_object_size" if field == "object size" else "min_resolution"
-        raise ValueError(f"{field} {value:g} m is below the limit of {low:g} m ({name})")
+        raise ValueError(
+            f"{field} is {value:g} m; the smallest allowed is {low:g} m ({name}; lower it with "
+            f"{limits.ENV_LIMITS}={name}=N)"
+        )
     if high is not None and value > high:
         raise ValueError(limits.limit_error(field, f"{value:g} m", "max_room_size", f"{lim.max_room_size:g} m"))
     return value
