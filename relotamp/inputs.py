@@ -1,4 +1,5 @@
-"""Reading an input file safely: only regular files, at most `max_file_bytes`, strict UTF-8
+"""Reading an input file safely: only regular files, at most `max_file_bytes` (plans:
+`max_plan_file_bytes`), strict UTF-8
 (a byte-order mark is dropped), every failure an `InputError` naming the file."""
 
 from __future__ import annotations
@@ -26,8 +27,9 @@ def _os_reason(exc: OSError) -> str:
     return exc.strerror or str(exc)
 
 
-def check_input_file(path: Path, what: str = "file") -> os.stat_result:
-    """stat() `path` and refuse anything but an existing regular file within the size limit."""
+def check_input_file(path: Path, what: str = "file", size_limit: str = "max_file_bytes") -> os.stat_result:
+    """stat() `path` and refuse anything but an existing regular file within the size limit
+    (`size_limit`: the name of the limit in `relotamp.limits.Limits`)."""
     try:
         st = path.stat()
     except FileNotFoundError:
@@ -37,29 +39,24 @@ def check_input_file(path: Path, what: str = "file") -> os.stat_result:
     if not stat.S_ISREG(st.st_mode):
         kind = next((label for test, label in _KINDS if test(st.st_mode)), "not a regular file")
         raise InputError(f"{path}: is {kind}; expected a {what} (only regular files are read)")
-    lim = limits.current()
-    if st.st_size > lim.max_file_bytes:
-        raise InputError(
-            f"{path}: "
-            + limits.limit_error("the file size", f"{st.st_size} bytes", "max_file_bytes", lim.max_file_bytes)
-        )
+    most = getattr(limits.current(), size_limit)
+    if st.st_size > most:
+        raise InputError(f"{path}: " + limits.limit_error("the file size", f"{st.st_size} bytes", size_limit, most))
     return st
 
 
-def read_text_input(path: str | Path, what: str = "file") -> str:
+def read_text_input(path: str | Path, what: str = "file", size_limit: str = "max_file_bytes") -> str:
     """The text of an input file (see the module docstring)."""
     path = Path(path)
-    check_input_file(path, what)
-    lim = limits.current()
+    check_input_file(path, what, size_limit)
+    most = getattr(limits.current(), size_limit)
     try:
         with open(path, "rb") as fh:
-            data = fh.read(lim.max_file_bytes + 1)
+            data = fh.read(most + 1)
     except OSError as exc:
         raise InputError(f"{path}: cannot read: {_os_reason(exc)}") from None
-    if len(data) > lim.max_file_bytes:  # grew since stat()
-        raise InputError(
-            f"{path}: " + limits.limit_error("the file size", "larger", "max_file_bytes", lim.max_file_bytes)
-        )
+    if len(data) > most:  # grew since stat()
+        raise InputError(f"{path}: " + limits.limit_error("the file size", "larger", size_limit, most))
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:

@@ -28,8 +28,11 @@ ENV_LIMITS = "RELOTAMP_LIMITS"
 class Limits:
     """Every limit on input, with its default (see docs/task-files.md, "Limits")."""
 
-    #: size of any file relotamp reads as input (task, ReloPush, plan), bytes
-    max_file_bytes: int = 32 * 1024 * 1024
+    #: size of a task file (YAML, JSON, ReloPush), bytes (YAML is read in pure Python: 8 MiB
+    #: of it take about 10 s)
+    max_file_bytes: int = 8 * 1024 * 1024
+    #: size of a plan file, bytes (JSON; a plan with every optimiser record can be large)
+    max_plan_file_bytes: int = 64 * 1024 * 1024
     #: YAML: alias uses (`*name`) in one document
     yaml_max_aliases: int = 100
     #: YAML/JSON: nodes (keys, values, items) of a document, every alias expanded (an "alias

@@ -146,7 +146,7 @@ def load_plugins(
                 impl.function(registry=kind_registry)
             except DuplicateComponentError:
                 raise
-            except Exception as exc:  # noqa: BLE001
+            except _IMPORT_FAILURES as exc:
                 _fail(
                     f"relotamp plugin '{impl.plugin_name}' failed in {hook_name}: {type(exc).__name__}: {exc}",
                     strict,

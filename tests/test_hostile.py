@@ -18,7 +18,7 @@ import pytest
 from cli_helpers import run_cli
 from conftest import DATA, EXAMPLES
 
-from relotamp import limits
+from relotamp import clock, limits
 from relotamp.plugin_manager import reset_default_plugins
 
 ROOM = DATA / "rooms" / "needs_prerelocation.yaml"
@@ -628,6 +628,19 @@ def test_cpu_budget_clock_gives_the_same_plan(tmp_path):
     assert json.loads(a.read_text())["actions"] == json.loads(b.read_text())["actions"]
     _bad(run_cli("plan", ROOM, "--budget-clock", "sundial"), "--budget-clock")
     _bad(run_cli("plan", ROOM, "--budget", "inf"), "--budget")
+
+
+def test_cpu_budget_clock_does_not_count_waiting():
+    from relotamp.planner.planner import build_context
+    from relotamp.task.loader import load_task
+
+    task = load_task(ROOM)
+    cpu = build_context(task, method="relopush-b", budget=0.2, budget_clock="cpu")
+    wall = build_context(task, method="relopush-b", budget=0.2)
+    time.sleep(0.4)  # wall time passes, hardly any CPU time
+    assert wall.expired() and not cpu.expired() and cpu.time_left() > 0.1
+    deadline = cpu.component_deadline()
+    assert float(deadline) > time.monotonic() and not clock.passed(deadline)
 
 
 def test_deadline_for_components():

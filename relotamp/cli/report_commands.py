@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
-from relotamp.cli.common import out, reports_errors
+from relotamp.cli.common import check_output_path, out, reports_errors
 
 
 @reports_errors
@@ -19,6 +19,7 @@ def report(
     """Summarise a benchmark: report.md, summary.csv, comparison plots and OMPL logs for Planner Arena."""
     from relotamp.bench.report import OVERALL_HEADER, overall_rows, write_report
 
+    check_output_path(out_dir or directory, True, "--out", directory=True)  # before reading the ledger
     result = write_report(directory, out_dir, plots=not no_plots)
     n = len(result.ledger.records)
     table = Table(title=f"{result.ledger.path} · {n} run{'s' if n != 1 else ''}")

@@ -120,7 +120,7 @@ def plan_from_document(data: Any, source: str) -> Plan:
 def load_plan(path: str | Path) -> Plan:
     """Read and validate a plan file; `InputError` with a clear message if that fails."""
     path = Path(path)
-    text = read_text_input(path, "plan file (JSON)")
+    text = read_text_input(path, "plan file (JSON)", "max_plan_file_bytes")
     lim = limits.current()
     try:
         data = json.loads(text, parse_float=_finite_float, parse_constant=_reject_constant, parse_int=_bounded_int)
