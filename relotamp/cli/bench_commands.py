@@ -46,8 +46,8 @@ def bench_plan(
         table.add_column(col)
     for s in summarise(records):
         table.add_row(
-            s.set_name,
-            s.method,
+            escape(str(s.set_name)),
+            escape(str(s.method)),
             f"{s.successes}/{s.runs} ({100 * s.successes / s.runs:.0f} %)",
             f"{s.median_time:.2f}",
             f"{s.iqr_time[0]:.2f}–{s.iqr_time[1]:.2f}",

@@ -142,7 +142,7 @@ def _summary_table(records: list[dict[str, Any]], budget: float) -> Table:
             median = ms.quality.planning_time.median
             table.add_row(
                 escape(scenario.name),
-                ms.method,
+                escape(ms.method),
                 f"{ms.successes}/{ms.runs}",
                 f"{median:.2f}" if ms.quality.n else "–",
                 *(str(ms.statuses[s]) for s in ("no_plan", "timeout", "crash", "rejected")),

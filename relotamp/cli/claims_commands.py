@@ -35,7 +35,7 @@ def bench_claims(
         if sources:
             raise InputError("give either SOURCES to plan or --from FILE to summarise, not both")
         edges, done = _read(previous)
-        _print_summary(edges, done, f"prerelocation claims · {previous}")
+        _print_summary(edges, done, f"prerelocation claims · {escape(str(previous))}")
         return
     from relotamp.bench.claims import expand_sources, run_claims
     from relotamp.bench.planning import parse_range

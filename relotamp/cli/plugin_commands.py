@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from relotamp.cli.common import err, out, reports_errors
@@ -21,7 +22,8 @@ def plugins(kind: str | None = typer.Option(None, "--kind", help="only this kind
     for entry in loaded.registry:
         if kind and entry.kind != kind:
             continue
-        table.add_row(entry.kind, entry.name, entry.plugin, entry.distribution, entry.version, entry.description)
+        cells = (entry.kind, entry.name, entry.plugin, entry.distribution, entry.version, entry.description)
+        table.add_row(*(escape(str(x)) for x in cells))
     out.print(table)
     if loaded.failures:
         err.print(f"{len(loaded.failures)} plugin(s) failed to load (see the warnings above)")
