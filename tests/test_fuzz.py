@@ -18,6 +18,7 @@ saves every example that exits 2 there (how the corpus was made).
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import json
 import os
@@ -80,11 +81,14 @@ def _allowed(kind: str) -> set[int]:
     return {0, 1, 2} if kind == "plan" else {0, 2}
 
 
-def _check_contract(result, path: Path, kind: str, elapsed: float) -> None:
+def _check_contract(result, path: Path, kind: str, elapsed: tuple[float, float]) -> None:
+    """`elapsed`: (CPU, wall) seconds of the example (CPU is what is bounded; wall only
+    loosely, the machine may be busy)."""
     text = result.output
     assert result.exit_code in _allowed(kind), f"exit {result.exit_code} for {path}:\n{text[-2000:]}"
     assert "Traceback" not in text and "internal error" not in text, text[-2000:]
-    assert elapsed < TIME_LIMIT, f"{path} took {elapsed:.1f} s"
+    cpu, wall = elapsed
+    assert cpu < TIME_LIMIT and wall < 6 * TIME_LIMIT, f"{path} took {cpu:.1f} s CPU, {wall:.1f} s wall"
     if result.exit_code == 2:
         assert path.name in text or "RELOTAMP_LIMITS" in text, text[-2000:]
 
@@ -99,12 +103,12 @@ def _save(data: bytes, suffix: str) -> None:
 def _run(tmp_path: Path, data: bytes, suffix: str, kind: str = "task") -> None:
     path = tmp_path / f"fuzz{suffix}"
     path.write_bytes(data)
-    t0 = time.monotonic()
+    t0, c0 = time.monotonic(), time.process_time()
     if kind == "plan":
         result = run_cli("verify", PLAN_TASK, path)
     else:
         result = run_cli("validate", path if suffix != ".txt" else f"{path}#0")
-    _check_contract(result, path, kind, time.monotonic() - t0)
+    _check_contract(result, path, kind, (time.process_time() - c0, time.monotonic() - t0))
     if result.exit_code == 2:
         _save(data, suffix if kind != "plan" else ".plan.json")
 
@@ -142,13 +146,20 @@ def text_mutations(draw, seeds: list[str]) -> bytes:
 
 
 def _paths(node, prefix=()):
-    yield prefix
-    if isinstance(node, dict):
-        for k, v in node.items():
-            yield from _paths(v, (*prefix, k))
-    elif isinstance(node, list):
-        for i, v in enumerate(node):
-            yield from _paths(v, (*prefix, i))
+    """Every path into a document (iterative; the mutations nest values into values)."""
+    stack = [(node, prefix)]
+    while stack:
+        node, prefix = stack.pop()
+        yield prefix
+        if isinstance(node, dict):
+            stack.extend((v, (*prefix, k)) for k, v in reversed(list(node.items())))
+        elif isinstance(node, list):
+            stack.extend((v, (*prefix, i)) for i, v in reversed(list(enumerate(node))))
+
+
+def _hostile(draw, extra=()) -> object:
+    """A fresh copy of a hostile value (the shared ones must never be mutated in place)."""
+    return copy.deepcopy(draw(st.sampled_from(HOSTILE_VALUES + list(extra))))
 
 
 @st.composite
@@ -167,14 +178,12 @@ def doc_mutations(draw) -> dict:
         op = draw(st.sampled_from(["set", "set", "delete", "add", "grow"]))
         key = path[-1]
         if op == "set":
-            parent[key] = draw(
-                st.sampled_from(HOSTILE_VALUES + [draw(st.floats(allow_nan=True)), draw(st.text(max_size=5))])
-            )
+            parent[key] = _hostile(draw, [draw(st.floats(allow_nan=True)), draw(st.text(max_size=5))])
         elif op == "delete":
             del parent[key]
         elif op == "add" and isinstance(parent, dict):
-            parent[draw(st.sampled_from(["extra", "version", "shape", "mass", "orientations", "name"]))] = draw(
-                st.sampled_from(HOSTILE_VALUES)
+            parent[draw(st.sampled_from(["extra", "version", "shape", "mass", "orientations", "name"]))] = _hostile(
+                draw
             )
         elif op == "grow" and isinstance(parent.get(key) if isinstance(parent, dict) else None, list):
             parent[key] = parent[key] * draw(st.integers(2, 50))
@@ -225,11 +234,7 @@ def plan_mutations(draw) -> bytes:
         key = path[-1]
         op = draw(st.sampled_from(["set", "set", "delete", "grow"]))
         if op == "set":
-            parent[key] = draw(
-                st.sampled_from(
-                    HOSTILE_VALUES + [1e7, -1e7, 3.0e5, draw(st.floats(allow_nan=False, allow_infinity=False))]
-                )
-            )
+            parent[key] = _hostile(draw, [1e7, -1e7, 3.0e5, draw(st.floats(allow_nan=False, allow_infinity=False))])
         elif op == "delete":
             del parent[key]
         elif isinstance(parent[key], list):
@@ -280,11 +285,11 @@ def test_corpus(tmp_path, path):
     data = path.read_bytes()
     target = tmp_path / f"corpus{suffix}"
     target.write_bytes(data)
-    t0 = time.monotonic()
+    t0, c0 = time.monotonic(), time.process_time()
     result = (
         run_cli("verify", PLAN_TASK, target)
         if kind == "plan"
         else run_cli("validate", target if suffix != ".txt" else f"{target}#0")
     )
-    _check_contract(result, target, kind, time.monotonic() - t0)
+    _check_contract(result, target, kind, (time.process_time() - c0, time.monotonic() - t0))
     assert result.exit_code in ({1, 2} if kind == "plan" else {2}), result.output
