@@ -13,8 +13,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from relotamp.cli.common import check_output_path, err, out, progress_bar, reports_errors
-from relotamp.cli.plan_commands import check_budget
+from relotamp.cli.common import check_budget, check_output_path, err, out, progress_bar, reports_errors
 from relotamp.errors import InputError, UnknownComponentError
 
 #: the paper's comparison, the default `--methods`

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import errno
 import functools
+import math
 import os
 import sys
 import tempfile
@@ -294,6 +295,16 @@ def write_new_file(path: Path, text: str, force: bool) -> None:
         outputs.add(Path(path))
         outputs.write_text(Path(path), text)
         outputs.commit()
+
+
+def check_budget(budget: float | None, budget_clock: str = "wall") -> None:
+    """--budget and --budget-clock, checked before any work (for every command that plans)."""
+    from relotamp.clock import CLOCKS
+
+    if budget is not None and not (math.isfinite(budget) and budget > 0):
+        raise InputError(f"--budget must be positive and finite (seconds), got {budget:g}")
+    if budget_clock not in CLOCKS:
+        raise InputError(f"--budget-clock must be one of {', '.join(CLOCKS)}, got {budget_clock!r}")
 
 
 def is_tty() -> bool:

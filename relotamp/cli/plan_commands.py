@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import typer
 from rich.markup import escape
 from rich.table import Table
 
-from relotamp.cli.common import Outputs, err, out, reports_errors
+from relotamp.cli.common import Outputs, check_budget, err, out, reports_errors
 from relotamp.errors import InputError
 
 
@@ -148,16 +147,6 @@ def plan(
     for path, what in ((output, "plan"), (trajectory, "trajectory"), (html, "HTML view")):
         if path is not None:
             out.print(f"{what} written to {path}", markup=False)
-
-
-def check_budget(budget: float | None, budget_clock: str = "wall") -> None:
-    """--budget and --budget-clock, checked before any work (for every command that plans)."""
-    from relotamp.clock import CLOCKS
-
-    if budget is not None and not (math.isfinite(budget) and budget > 0):
-        raise InputError(f"--budget must be positive and finite (seconds), got {budget:g}")
-    if budget_clock not in CLOCKS:
-        raise InputError(f"--budget-clock must be one of {', '.join(CLOCKS)}, got {budget_clock!r}")
 
 
 def _print_records(records: Path | None, result) -> None:

@@ -10,7 +10,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from relotamp.cli.common import Outputs, check_output_path, err, out, reports_errors
+from relotamp.cli.common import Outputs, check_output_path, err, out, reports_errors, write_new_file
 from relotamp.errors import InputError, RelotampError, TaskFileError
 
 SCHEMA_FILES = {"task": "task.schema.json", "plan": "plan.schema.json"}
@@ -107,8 +107,7 @@ def schema(
         path = directory / SCHEMA_FILES[kind]
         text = schema_text(kind)
         if write:
-            directory.mkdir(parents=True, exist_ok=True)
-            path.write_text(text, encoding="utf-8")
+            write_new_file(path, text, force=True)  # atomic
             out.print(f"wrote {path}", markup=False)
         elif not path.exists() or path.read_text(encoding="utf-8") != text:
             stale.append(str(path))
