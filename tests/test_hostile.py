@@ -692,9 +692,15 @@ def _grid_task(n: int, overlap: bool = False) -> dict:
 
 
 def test_2000_objects_validate_in_under_2_s_cpu(tmp_path):
+    import math
+
     from relotamp.task.loader import load_task
 
-    path = _write(tmp_path, "n2000.json", json.dumps(_grid_task(2000)))
+    doc = _grid_task(2000)
+    hexagon = [[0.08 * math.cos(math.pi / 3 * k), 0.08 * math.sin(math.pi / 3 * k)] for k in range(6)]
+    for o in doc["objects"][1::2]:  # mixed vertex counts: the case that was checked pair by pair
+        o["shape"] = {"vertices": hexagon}
+    path = _write(tmp_path, "n2000.json", json.dumps(doc))
     c0 = time.process_time()
     task = load_task(path)
     assert len(task.objects) == 2000
