@@ -389,6 +389,16 @@ def test_verify_a_plan_with_a_1e7_m_piece(tmp_path, plan_doc):
     assert time.monotonic() - t0 < 10 and not (tmp_path / "t.csv").exists()
 
 
+@pytest.mark.parametrize("length", [1e308, 1.7e308, 5e307])
+def test_verify_a_plan_with_a_piece_too_long_to_count(tmp_path, plan_doc, length):
+    """Found by the long fuzz run: length / spacing overflows to inf (OverflowError)."""
+    doc = copy.deepcopy(plan_doc)
+    doc["actions"][0]["segments"][0]["pieces"][0]["length"] = length
+    path = _write(tmp_path, "p.json", json.dumps(doc))
+    _bad(run_cli("verify", TASK, path), "max_plan_samples")
+    _bad(run_cli("export", path, "--trajectory", tmp_path / "t.csv"), "max_plan_samples")
+
+
 def test_verify_a_plan_with_a_5000_digit_integer(tmp_path, plan_doc):
     text = json.dumps(plan_doc).replace('"seed": 0', '"seed": ' + "9" * 5000, 1)
     path = _write(tmp_path, "p.json", text)

@@ -149,13 +149,17 @@ def sample_plan(plan: Plan, spacing: float = 0.01, *, merge_joins: bool = True) 
     if bad:
         a, s, p, what = bad[0]
         raise ValueError(f"action {a}, segment {s}, piece {p}: {what} is not a finite number")
-    steps = [
-        math.ceil(pc.length / spacing - 1e-12) if pc.length > 0 else 0
-        for act in plan.actions
-        for seg in act.segments
-        for pc in seg.pieces
-    ]
     max_samples = min(MAX_SAMPLES, limits.current().max_plan_samples)
+    # in floats first: a finite length such as 1e308 m over 0.01 m is inf steps (no int)
+    ratios = [pc.length / spacing for act in plan.actions for seg in act.segments for pc in seg.pieces]
+    needed_f = sum(ratios) + 3 * len(ratios)
+    if not needed_f <= max_samples:
+        needed = f"{needed_f:.3g}" if math.isfinite(needed_f) else "more than 1e308"
+        raise PlanTooLarge(
+            f"the plan would need {needed} samples at {spacing:g} m spacing; the limit is {max_samples} "
+            f"(max_plan_samples; raise it with {limits.ENV_LIMITS}=max_plan_samples=N); is a piece length corrupt?"
+        )
+    steps = [math.ceil(r - 1e-12) if r > 0 else 0 for r in ratios]
     needed = sum(steps) + 2 * len(steps)
     if needed > max_samples:
         raise PlanTooLarge(
