@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from relotamp import limits
 from relotamp.geometry.se2 import FloatArray, wrap_angle
 from relotamp.geometry.segments import integrate_pieces
 from relotamp.plan.model import PUSH_KINDS, Plan
@@ -109,6 +110,10 @@ class PlanSamples:
         return buf.getvalue()
 
 
+class PlanTooLarge(ValueError):
+    """A plan that would need more samples than `max_plan_samples` (an input limit)."""
+
+
 def _check_spacing(spacing: float) -> float:
     spacing = float(spacing)
     if not (spacing > 0 and math.isfinite(spacing)):
@@ -144,15 +149,22 @@ def sample_plan(plan: Plan, spacing: float = 0.01, *, merge_joins: bool = True) 
     if bad:
         a, s, p, what = bad[0]
         raise ValueError(f"action {a}, segment {s}, piece {p}: {what} is not a finite number")
-    steps = [
-        math.ceil(pc.length / spacing - 1e-12) if pc.length > 0 else 0
-        for act in plan.actions
-        for seg in act.segments
-        for pc in seg.pieces
-    ]
-    if sum(steps) + 2 * len(steps) > MAX_SAMPLES:
-        raise ValueError(
-            f"the plan would need more than {MAX_SAMPLES} samples at {spacing} m spacing; is a piece length corrupt?"
+    max_samples = min(MAX_SAMPLES, limits.current().max_plan_samples)
+    # in floats first: a finite length such as 1e308 m over 0.01 m is inf steps (no int)
+    ratios = [pc.length / spacing for act in plan.actions for seg in act.segments for pc in seg.pieces]
+    needed_f = sum(ratios) + 3 * len(ratios)
+    if not needed_f <= max_samples:
+        needed = f"{needed_f:.3g}" if math.isfinite(needed_f) else "more than 1e308"
+        raise PlanTooLarge(
+            f"the plan would need {needed} samples at {spacing:g} m spacing; the limit is {max_samples} "
+            f"(max_plan_samples; raise it with {limits.ENV_LIMITS}=max_plan_samples=N); is a piece length corrupt?"
+        )
+    steps = [math.ceil(r - 1e-12) if r > 0 else 0 for r in ratios]
+    needed = sum(steps) + 2 * len(steps)
+    if needed > max_samples:
+        raise PlanTooLarge(
+            f"the plan would need {needed} samples at {spacing:g} m spacing; the limit is {max_samples} "
+            f"(max_plan_samples; raise it with {limits.ENV_LIMITS}=max_plan_samples=N); is a piece length corrupt?"
         )
 
     poses: list[np.ndarray] = []

@@ -16,6 +16,7 @@ import numpy as np
 
 from relotamp.interfaces import PrerelocationProblem, PrerelocationResult
 from relotamp.interfaces.state import WorldState
+from relotamp.planner import guard
 from relotamp.planner.context import PlanningContext, timed
 from relotamp.planner.prerelocation_bounds import prerelocation_lower_bound
 from relotamp.planner.prerelocation_checks import arrival_pushes, departure_pushes, departures_approachable
@@ -105,12 +106,20 @@ def solve_prerelocation(
             known = screens.known_failure(ctx, state, problem, cap)
         if known is not None:
             return Capped(problem) if np.isfinite(known.within) else None
+    entry = ctx.component_entries.get("optimizer")
     with ctx.stats.phase("optimizer") as ph:
         below = getattr(ctx.prerelocation, "solve_below", None)  # optimisers that predate it lack it
         if np.isfinite(cap) and below is not None:
-            result = below(ctx, state, problem, ctx.deadline, cap)
+            call = "solve_below()"
+            with guard.component_call(entry, "optimizer", call, others=ctx.component_entries.values()):
+                result = below(ctx, state, problem, ctx.component_deadline(), cap)
         else:
-            result = ctx.prerelocation.solve(ctx, state, problem, ctx.deadline)
+            call = "solve()"
+            with guard.component_call(entry, "optimizer", call, others=ctx.component_entries.values()):
+                result = ctx.prerelocation.solve(ctx, state, problem, ctx.component_deadline())
+    wrong = guard.prerelocation_problem(result, ctx.bounds, len(ctx.polygons[problem.obj].vertices))
+    if wrong is not None:
+        raise guard.bad_result(entry, "optimizer", call, wrong)
     ctx.stats.optimizer_calls += 1
     ctx.stats.optimizer_time += ph.wall
     j, k, l_face = problem.obj, problem.start_face, problem.goal_face

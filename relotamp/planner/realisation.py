@@ -11,6 +11,7 @@ import numpy as np
 from relotamp.interfaces import PathPiece
 from relotamp.interfaces.state import WorldState
 from relotamp.plan.model import Action
+from relotamp.planner import guard
 from relotamp.planner.actions import end_pose, push_action, segment, transit_action
 from relotamp.planner.candidates import Candidate
 from relotamp.planner.context import PlanningContext, timed
@@ -119,8 +120,10 @@ def realize(ctx: PlanningContext, state: WorldState, cand: Candidate) -> tuple[S
                     return None, f"{ctx.names[b]} blocks {ctx.names[j]} but is already at its goal"
                 if ctx.clearing is None:
                     return None, "no clearing strategy configured"
-                with ctx.stats.phase("clearing"):
-                    res = ctx.clearing.clear(ctx, cur, b, keep_clear, j, k, ctx.deadline)
+                entry = ctx.component_entries.get("clearing")
+                others = ctx.component_entries.values()
+                with ctx.stats.phase("clearing"), guard.component_call(entry, "clearing", "clear()", others=others):
+                    res = ctx.clearing.clear(ctx, cur, b, keep_clear, j, k, ctx.component_deadline())
                 if not res.success:
                     return None, f"cannot clear {ctx.names[b]} from {ctx.names[j]}'s way: {res.reason}"
                 legs, why = _transit_to(ctx, cur, res.push_start)
