@@ -11,6 +11,8 @@ from relotamp.cli import (
     bench_commands,
     bench_suite_commands,
     claims_commands,
+    execute_commands,
+    mushr_sim_commands,
     plan_commands,
     plan_file_commands,
     plugin_commands,
@@ -69,3 +71,5 @@ app.command("bench-graph")(bench_commands.bench_graph)
 app.command("report")(report_commands.report)
 app.add_typer(scenario_commands.app, name="scenarios")
 app.command("bench-claims")(claims_commands.bench_claims)
+app.command("execute")(execute_commands.execute)
+app.command("mushr-sim")(mushr_sim_commands.mushr_sim)

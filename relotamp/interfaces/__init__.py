@@ -3,7 +3,7 @@
 from relotamp.interfaces.bench_runner import BenchRunner, RunSpec
 from relotamp.interfaces.clearing import ClearingResult, ObstacleClearing
 from relotamp.interfaces.controller import CarLimits, CarState, Controller, DriveCommand, Tracker
-from relotamp.interfaces.executor import Executor
+from relotamp.interfaces.executor import ExecutionReport, Executor
 from relotamp.interfaces.motion_primitive import MotionPrimitive, PathBatch
 from relotamp.interfaces.prerelocation import (
     FailureReach,
@@ -40,6 +40,7 @@ __all__ = [
     "ClearingResult",
     "Controller",
     "DriveCommand",
+    "ExecutionReport",
     "Executor",
     "KIND_INTERFACES",
     "MotionPrimitive",

@@ -2,7 +2,9 @@
 
 Each fault is a small frozen dataclass with a `parse`able text form for the CLI
 (`--fault KIND[:ARGS]@TIME`): `drop-link[:close|silent]`, `stale-pose[:all]`,
-`nudge:NAME:DX,DY[,DTHETA]`, `pose-offset:DX,DY[,DTHETA]`.
+`nudge:NAME:DX,DY[,DTHETA]`, `pose-offset:DX,DY[,DTHETA]`.  `@T` is simulated seconds
+since the simulator started; `@+T` is seconds after the first command that moves the car
+(how a test aims a fault at the middle of a plan without knowing when the client starts).
 """
 
 from __future__ import annotations
@@ -37,7 +39,8 @@ class Nudge:
 
 @dataclass(frozen=True)
 class PoseOffset:
-    """Add (dx, dy, dtheta) to the car pose published from now on (a mocap glitch)."""
+    """Shift the car pose published from now on by (dx, dy, dtheta) in the car's own frame
+    (dy is lateral): a motion-capture marker that slipped."""
 
     dx: float
     dy: float
@@ -57,14 +60,24 @@ def _numbers(text: str, n_min: int, n_max: int, what: str) -> list[float]:
     return values
 
 
-def parse_fault(text: str) -> tuple[float, Fault]:
-    """`KIND[:ARGS]@TIME` -> (time, fault); ValueError with the accepted forms."""
-    forms = "drop-link[:close|silent]@T, stale-pose[:all]@T, nudge:NAME:DX,DY[,DTH]@T, pose-offset:DX,DY[,DTH]@T"
+@dataclass(frozen=True)
+class Timed:
+    """A fault and when: `t` seconds after the start, or after the first motion."""
+
+    t: float
+    fault: Fault
+    after_motion: bool = False
+
+
+def parse_fault(text: str) -> Timed:
+    """`KIND[:ARGS]@[+]TIME` -> `Timed`; ValueError with the accepted forms."""
+    forms = "(T: seconds, +T: after the first motion) drop-link[:close|silent]@T, stale-pose[:all]@T, nudge:NAME:DX,DY[,DTH]@T, pose-offset:DX,DY[,DTH]@T"
     spec, sep, when = text.rpartition("@")
     if not sep:
         raise ValueError(f"fault {text!r} has no '@TIME'; forms: {forms}")
+    relative = when.startswith("+")
     try:
-        t = float(when)
+        t = float(when[1:] if relative else when)
     except ValueError:
         raise ValueError(f"fault {text!r}: time {when!r} is not a number") from None
     if not (math.isfinite(t) and t >= 0):
@@ -73,16 +86,16 @@ def parse_fault(text: str) -> tuple[float, Fault]:
     if kind == "drop-link":
         if args not in ("", "close", "silent"):
             raise ValueError(f"fault {text!r}: drop-link mode is close or silent")
-        return t, DropLink(args or "close")
+        return Timed(t, DropLink(args or "close"), relative)
     if kind == "stale-pose":
         if args not in ("", "all"):
             raise ValueError(f"fault {text!r}: stale-pose takes nothing or 'all'")
-        return t, StalePose(args == "all")
+        return Timed(t, StalePose(args == "all"), relative)
     if kind == "nudge":
         name, _, vec = args.partition(":")
         if not name:
             raise ValueError(f"fault {text!r}: nudge:NAME:DX,DY[,DTHETA]")
-        return t, Nudge(name, *_numbers(vec, 2, 3, f"fault {text!r}"))
+        return Timed(t, Nudge(name, *_numbers(vec, 2, 3, f"fault {text!r}")), relative)
     if kind == "pose-offset":
-        return t, PoseOffset(*_numbers(args, 2, 3, f"fault {text!r}"))
+        return Timed(t, PoseOffset(*_numbers(args, 2, 3, f"fault {text!r}")), relative)
     raise ValueError(f"unknown fault {kind!r}; forms: {forms}")

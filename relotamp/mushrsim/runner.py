@@ -1,62 +1,98 @@
-"""Run a `MushrSim` in a background thread with its own event loop (tests, scripts)."""
+"""Run a `MushrSim` in a child process (tests, scripts, measurements).
+
+A process, not a thread: the simulator and the executor then do not share one
+interpreter lock, so neither delays the other's messages (at a speedup of 5, a 10 ms
+stall is 50 ms of simulated time).  The child is forked (Linux), so it starts at once
+with the parent's modules; it reports its URL, runs until `stop()`, and sends back its
+`SimRecord`.
+"""
 
 from __future__ import annotations
 
 import asyncio
-import threading
+import multiprocessing as mp
 from typing import Any
 
-from relotamp.mushrsim.faults import Fault
-from relotamp.mushrsim.sim import MushrSim
+from relotamp.mushrsim.faults import Timed
+from relotamp.mushrsim.sim import MushrSim, SimConfig, SimRecord
 
 
-class SimThread:
-    """`with SimThread(sim) as url:` serves the simulator until the block ends."""
+def _child(conn: Any, task: Any, config: SimConfig, faults: list[Timed], car_pose: Any, port: int) -> None:
+    async def main() -> None:
+        from relotamp.mushrsim.world import KinematicWorld
 
-    def __init__(self, sim: MushrSim, host: str = "127.0.0.1", port: int = 0):
-        self.sim = sim
-        self.host, self.port = host, port
-        self.loop = asyncio.new_event_loop()
-        self._thread = threading.Thread(target=self._main, name="mushr-sim", daemon=True)
-        self._ready = threading.Event()
-        self._error: BaseException | None = None
-
-    def _main(self) -> None:
-        asyncio.set_event_loop(self.loop)
+        world = KinematicWorld.from_task(task, car_pose) if car_pose is not None else None
+        sim = MushrSim(task, config, world=world, faults=faults)
         try:
-            self.loop.run_until_complete(self._serve())
-        except BaseException as exc:  # reported to the caller by start()/stop()
-            self._error = exc
-            self._ready.set()
-        finally:
-            self.loop.close()
+            url = await sim.start(port=port)
+        except OSError as exc:
+            conn.send(("error", str(exc)))
+            return
+        conn.send(("url", url))
+        loop = asyncio.get_running_loop()
+        loop.add_reader(conn.fileno(), sim.stop)
+        await sim.run()
+        conn.send(("record", sim.record))
 
-    async def _serve(self) -> None:
-        await self.sim.start(self.host, self.port)
-        self._ready.set()
-        await self.sim.run()
+    asyncio.run(main())
+
+
+class SimProcess:
+    """`with SimProcess(task, config) as sim:` serves on `sim.url`; `sim.record` after."""
+
+    def __init__(
+        self,
+        task: Any,
+        config: SimConfig | None = None,
+        faults: list[Timed] | None = None,
+        car_pose: Any = None,
+        port: int = 0,
+    ):
+        self.task, self.config = task, config or SimConfig()
+        self.faults, self.car_pose, self.port = list(faults or []), car_pose, port
+        self.url = ""
+        self.record: SimRecord | None = None
+        self._conn: Any = None
+        self._proc: Any = None
 
     def start(self) -> str:
-        self._thread.start()
-        self._ready.wait(10.0)
-        if self._error is not None:
-            raise self._error
-        return self.sim.url
+        ctx = mp.get_context("fork")
+        self._conn, child = ctx.Pipe()
+        self._proc = ctx.Process(
+            target=_child, args=(child, self.task, self.config, self.faults, self.car_pose, self.port), daemon=True
+        )
+        self._proc.start()
+        if not self._conn.poll(20.0):
+            self._proc.kill()
+            raise RuntimeError("mushr-sim did not start within 20 s")
+        kind, value = self._conn.recv()
+        if kind != "url":
+            raise RuntimeError(f"mushr-sim failed to start: {value}")
+        self.url = value
+        return value
 
-    def call(self, fn: Any, *args: Any) -> None:
-        """Run `fn(*args)` in the simulator's thread."""
-        self.loop.call_soon_threadsafe(fn, *args)
+    def stop(self) -> SimRecord | None:
+        """Stop the child and collect its record."""
+        if self._proc is None:
+            return self.record
+        try:
+            self._conn.send("stop")
+            if self._conn.poll(20.0):
+                kind, value = self._conn.recv()
+                if kind == "record":
+                    self.record = value
+        except (EOFError, OSError):
+            pass
+        self._proc.join(5.0)
+        if self._proc.is_alive():
+            self._proc.kill()
+            self._proc.join()
+        self._proc = None
+        return self.record
 
-    def schedule(self, t: float, fault: Fault) -> None:
-        self.call(self.sim.schedule, t, fault)
-
-    def stop(self) -> None:
-        if self._thread.is_alive():
-            self.loop.call_soon_threadsafe(self.sim.stop)
-            self._thread.join(10.0)
-
-    def __enter__(self) -> str:
-        return self.start()
+    def __enter__(self) -> SimProcess:
+        self.start()
+        return self
 
     def __exit__(self, *exc: object) -> None:
         self.stop()

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from relotamp.geometry.se2 import FloatArray, compose, inverse
-from relotamp.mushrsim.faults import DropLink, Fault, Nudge, PoseOffset, StalePose
+from relotamp.mushrsim.faults import DropLink, Fault, Nudge, PoseOffset, StalePose, Timed
 from relotamp.mushrsim.world import KinematicWorld
 from relotamp.rosbridge import messages
 from relotamp.rosbridge.server import RosbridgeServer
@@ -68,6 +68,7 @@ class SimRecord:
     history: list[tuple[float, float, float, float, float, float]] = field(default_factory=list)
     commands: list[tuple[float, float, float, float]] = field(default_factory=list)
     faults: list[tuple[float, Fault]] = field(default_factory=list)
+    final: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # car and blocks at the end
 
     def arrays(self) -> dict[str, np.ndarray]:
         h = np.array(self.history, dtype=float).reshape(-1, 6)
@@ -96,7 +97,7 @@ class MushrSim:
         task: Any,
         config: SimConfig | None = None,
         world: KinematicWorld | None = None,
-        faults: list[tuple[float, Fault]] | None = None,
+        faults: list[Timed] | None = None,
     ):
         self.task = task
         self.config = config or SimConfig()
@@ -104,7 +105,10 @@ class MushrSim:
         self.world = world or KinematicWorld.from_task(task)
         self.record = SimRecord()
         self.server: RosbridgeServer | None = None
-        self._pending = sorted(faults or [], key=lambda f: f[0])
+        faults = list(faults or [])
+        self._pending = sorted(((f.t, f.fault) for f in faults if not f.after_motion), key=lambda f: f[0])
+        self._after_motion = [(f.t, f.fault) for f in faults if f.after_motion]
+        self.motion_started: float | None = None
         self._X_FR = inverse(np.array(self.config.frame, dtype=float))  # room -> pose frame
         self._offset = np.zeros(3)
         self._car_pose_on = True
@@ -166,6 +170,8 @@ class MushrSim:
                 wake = self._t0 + min(next_pub, self.world.t + cfg.step) / cfg.speedup
                 await asyncio.sleep(max(0.0, wake - loop.time()))
         finally:
+            self.record.final = {"car": tuple(float(v) for v in self.world.car.pose)}
+            self.record.final.update({n: tuple(float(v) for v in b.pose) for n, b in self.world.blocks.items()})
             if self.server is not None:
                 await self.server.stop()
 
@@ -202,6 +208,10 @@ class MushrSim:
         except ValueError:
             return  # a real mux would drop a malformed message too
         t = self.now()
+        if self.motion_started is None and speed != 0.0:
+            self.motion_started = t
+            for dt, fault in self._after_motion:
+                self.schedule(t + dt, fault)
         self.world.mux.command(speed, steering, t)
         self.record.commands.append((t, stamp, speed, steering))
 
@@ -225,7 +235,7 @@ class MushrSim:
         top, ros, t = self.topics, self.config.ros, self.world.t
         self._seq += 1
         if self._car_pose_on:
-            x, y, th = self._observed(self.world.car.pose) + self._offset
+            x, y, th = self._observed(compose(self.world.car.pose, self._offset))
             self.server.local_publish(
                 top.pose, messages.pose_stamped(x, y, th, t, self.config.frame_id, ros, self._seq)
             )

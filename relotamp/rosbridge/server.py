@@ -55,11 +55,16 @@ class RosbridgeServer:
         """Listen; the bound port."""
         from websockets.asyncio.server import serve
 
-        self._server = await serve(self._handle, self.host, self.port, ping_interval=None, max_queue=256)
+        self._server = await serve(
+            self._handle, self.host, self.port, ping_interval=None, max_queue=256, close_timeout=1.0
+        )
         self.port = int(next(iter(self._server.sockets)).getsockname()[1])
         return self.port
 
     async def stop(self) -> None:
+        for session in list(self._sessions):  # a silenced link would never answer a close
+            if session.silent:
+                session.ws.transport.abort()
         if self._server is not None:
             self._server.close()
             await self._server.wait_closed()

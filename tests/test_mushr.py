@@ -1,0 +1,256 @@
+"""The MuSHR executor against `mushr-sim` over a real websocket on 127.0.0.1 (no ROS).
+
+The simulator runs in a child process (`SimProcess`), faster than real time; the executor
+runs here with its clock scaled by the same factor.  Stop times are read from the
+simulator's record: the first simulated time from which the mux passes speed 0 to the car
+for good.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import math
+import time
+
+import numpy as np
+import pytest
+from relotamp_mushr.executor import MushrExecutor
+from relotamp_mushr.record import read_record
+from typer.testing import CliRunner
+
+from relotamp.cli.main import app
+from relotamp.mushrsim.faults import DropLink, Nudge, PoseOffset, StalePose, Timed, parse_fault
+from relotamp.mushrsim.runner import SimProcess
+from relotamp.mushrsim.sim import SimConfig
+from relotamp.plan.io import save_plan
+from relotamp.planner.planner import plan_task
+from relotamp.planner.replan import goal_error, observed_task
+from relotamp.rosbridge import messages
+from relotamp.rosbridge.client import LinkError, RosbridgeClient
+from relotamp.rosbridge.server import RosbridgeServer
+from relotamp.task.loader import load_task
+
+SPEEDUP = 2.0
+STEP = SimConfig().step
+
+ONE = """
+version: 1
+name: one-block
+robot: {start: [0.6, 1.0, 0]}
+objects: [{name: a, pose: [1.5, 1.0, 0]}]
+goals: [{name: a, pose: [2.3, 1.3, 0]}]
+planner: {method: relopush-b, budget: 30}
+"""
+
+TWO = """
+version: 1
+name: two-blocks
+robot: {start: [0.6, 1.0, 0]}
+objects: [{name: a, pose: [1.5, 1.0, 0]}, {name: b, pose: [1.5, 3.2, 0]}]
+goals: [{name: a, pose: [2.5, 1.0, 0]}, {name: b, pose: [2.5, 3.2, 0]}]
+planner: {method: relopush-b, budget: 30}
+"""
+
+
+def _planned(tmp_path_factory, text: str, name: str):
+    d = tmp_path_factory.mktemp(name)
+    (d / "task.yaml").write_text(text)
+    task = load_task(d / "task.yaml")
+    result = plan_task(task)
+    assert result.success, result.message
+    save_plan(result.plan, d / "plan.json")
+    return task, result.plan, d
+
+
+@pytest.fixture(scope="module")
+def one(tmp_path_factory):
+    return _planned(tmp_path_factory, ONE, "one")
+
+
+@pytest.fixture(scope="module")
+def two(tmp_path_factory):
+    return _planned(tmp_path_factory, TWO, "two")
+
+
+def _run(task, plan, faults=(), ros=1, car_pose=None, sim_ros=None, **options):
+    config = SimConfig(speedup=SPEEDUP, ros=sim_ros or ros)
+    with SimProcess(task, config, faults=list(faults), car_pose=car_pose) as sim:
+        report = MushrExecutor(url=sim.url, ros=ros, time_scale=SPEEDUP, **options).run(task, plan)
+        time.sleep(0.6 / SPEEDUP)  # let the simulated car run on past the mux timeout
+    return report, sim.record
+
+
+def _fault_time(record, kind) -> float:
+    return next(t for t, f in record.faults if isinstance(f, kind))
+
+
+# -- the protocol -------------------------------------------------------------------------
+def test_rosbridge_routes_between_clients_and_reports_type_errors():
+    async def main():
+        server = RosbridgeServer()
+        await server.start()
+        local = []
+        server.local_subscribe("/car/cmd", messages.drive_type(2), local.append)
+        got = []
+        async with RosbridgeClient(server.url) as a, RosbridgeClient(server.url) as b:
+            sub = await b.subscribe("/car/cmd", messages.drive_type(2), lambda m, t: got.append(m))
+            await a.advertise("/car/cmd", messages.drive_type(2))
+            await asyncio.sleep(0.05)
+            await a.publish("/car/cmd", messages.drive_stamped(0.25, -0.1, 3.5, 2))
+            await asyncio.sleep(0.05)
+            assert messages.parse_drive_stamped(got[0]) == (3.5, 0.25, -0.1)
+            assert got[0]["header"]["stamp"] == {"sec": 3, "nanosec": 500000000}
+            assert local and local[0] == got[0]
+            listed = await b.call_service("/rosapi/topics")
+            assert listed == {"topics": ["/car/cmd"], "types": ["ackermann_msgs/msg/AckermannDriveStamped"]}
+            await b.unsubscribe("/car/cmd", sub)
+            await a.publish("/car/cmd", messages.drive_stamped(0.0, 0.0, 4.0, 2))
+            await asyncio.sleep(0.05)
+            assert len(got) == 1 and len(local) == 2
+            await b.subscribe("/car/cmd", "std_msgs/String", lambda m, t: None)
+            await asyncio.sleep(0.05)
+            assert b.statuses and b.statuses[-1].level == "error" and "already has type" in b.statuses[-1].msg
+            await server.drop_links("close")
+            await asyncio.wait_for(a.wait_lost(), 1.0)
+            with pytest.raises(LinkError):
+                await a.publish("/car/cmd", {})
+        await server.stop()
+
+    asyncio.run(main())
+
+
+def test_messages_ros1_and_ros2_shapes():
+    m1 = messages.pose_stamped(1.0, 2.0, math.pi / 2, 12.25, "world", 1, seq=7)
+    assert m1["header"] == {"seq": 7, "stamp": {"secs": 12, "nsecs": 250000000}, "frame_id": "world"}
+    t, x, y, th = messages.parse_pose_stamped(m1)
+    assert (t, x, y) == (12.25, 1.0, 2.0) and th == pytest.approx(math.pi / 2)
+    assert messages.drive_type(1) == "ackermann_msgs/AckermannDriveStamped"
+    assert messages.pose_type(2) == "geometry_msgs/msg/PoseStamped"
+    with pytest.raises(ValueError):
+        messages.parse_pose_stamped({"header": {}, "pose": {}})
+
+
+def test_fault_parsing():
+    assert parse_fault("drop-link:silent@+2.5") == Timed(2.5, DropLink("silent"), True)
+    assert parse_fault("nudge:b:0.1,0@4") == Timed(4.0, Nudge("b", 0.1, 0.0), False)
+    with pytest.raises(ValueError, match="forms"):
+        parse_fault("explode@1")
+
+
+# -- runs -----------------------------------------------------------------------------------
+def test_plan_executed_to_the_end(one):
+    task, plan, _ = one
+    report, record = _run(task, plan, ros=1)
+    assert report.completed, report.message
+    end = np.array(plan.actions[-1].segments[-1].start.as_tuple())
+    from relotamp.plan.timing import time_plan
+
+    end = time_plan(plan, task.robot).pose[-1]
+    car = np.array(record.final["car"])
+    assert np.hypot(*(car[:2] - end[:2])) < 0.03
+    dist, head = goal_error(task, "a", record.final["a"])
+    assert dist < 0.03 and head < 0.1
+    stamps = np.array([c[0] for c in record.commands])
+    assert np.percentile(np.diff(stamps), 99) <= 0.06  # >= 20 Hz with margin, in simulated time
+    assert report.cross_track_max < 0.05
+
+
+@pytest.mark.parametrize("mode", ["close", "silent"])
+def test_stop_after_the_link_drops(one, mode):
+    task, plan, _ = one
+    report, record = _run(task, plan, faults=[Timed(3.0, DropLink(mode), True)], ros=2)
+    assert report.outcome == "stopped" and report.reason in ("link-lost", "stale-pose"), report
+    t_fault = _fault_time(record, DropLink)
+    stop = record.stop_time(t_fault)
+    assert stop is not None and stop - t_fault <= 0.2 + 2 * STEP
+
+
+def test_stop_after_the_pose_goes_stale(one):
+    task, plan, _ = one
+    report, record = _run(task, plan, faults=[Timed(3.0, StalePose(), True)])
+    assert (report.outcome, report.reason) == ("stopped", "stale-pose"), report
+    t_stale = _fault_time(record, StalePose) + 0.2  # no pose for 0.2 s: stale from here
+    stop = record.stop_time(t_stale)
+    assert stop is not None and stop - t_stale <= 0.2
+    assert any(c[2] == 0.0 for c in record.commands if c[0] >= t_stale)  # the executor sent the stop
+
+
+def test_stop_after_a_cross_track_fault(one):
+    task, plan, _ = one
+    report, record = _run(task, plan, faults=[Timed(3.0, PoseOffset(0.0, 0.3), True)])
+    assert (report.outcome, report.reason) == ("stopped", "cross-track"), report
+    t_fault = _fault_time(record, PoseOffset)
+    stop = record.stop_time(t_fault)
+    assert stop is not None and stop - t_fault <= 0.2
+
+
+def test_refuses_without_pose(one):
+    task, plan, _ = one
+    report, record = _run(task, plan, faults=[Timed(0.0, StalePose())])
+    assert (report.outcome, report.reason) == ("refused", "no-pose"), report
+    assert record.commands == []
+
+
+def test_refuses_a_far_off_start(one):
+    task, plan, _ = one
+    report, record = _run(task, plan, car_pose=(0.9, 1.0, 0.0))
+    assert (report.outcome, report.reason) == ("refused", "start"), report
+    assert "0.300 m" in report.message and record.commands == []
+
+
+def test_refuses_when_the_car_speaks_another_ros(one):
+    task, plan, _ = one
+    report, record = _run(task, plan, ros=1, sim_ros=2)
+    assert (report.outcome, report.reason) == ("refused", "topics") and "/car/mux/ackermann_cmd_mux" in report.message
+    assert record.commands == []
+
+
+def test_dry_run_sends_no_command(one):
+    task, plan, _ = one
+    report, record = _run(task, plan, dry_run=True, ros=2)
+    assert report.outcome == "dry-run" and "nothing was sent" in report.message
+    assert record.commands == [] and report.commands_sent == 0
+
+
+def test_replan_after_a_nudged_block(two):
+    task, plan, _ = two
+    # b is pushed in the second half of the plan; kick it 10 cm while a is being moved
+    report, record = _run(task, plan, faults=[Timed(5.0, Nudge("b", 0.1, 0.0), True)], object_feedback=True)
+    assert report.completed, report.message
+    assert report.replans >= 1
+    for name in ("a", "b"):
+        dist, head = goal_error(task, name, record.final[name])
+        assert dist < 0.03 and head < 0.1, (name, dist, head)
+
+
+def test_observed_task_marks_placed_objects(two):
+    task, _, _ = two
+    new, placed = observed_task(task, (0.6, 1.0, 0.0), {"a": (2.51, 1.0, 0.02), "b": (1.6, 3.2, 0.0)})
+    assert placed == ["a"]
+    assert new.goal("a").pose.as_tuple() == (2.51, 1.0, 0.02)
+    assert new.object("b").pose.as_tuple() == (1.6, 3.2, 0.0) and new.robot.start.x == 0.6
+
+
+# -- the CLI --------------------------------------------------------------------------------
+def test_cli_exit_codes_and_record(one, tmp_path):
+    task, plan, d = one
+    runner = CliRunner()
+    base = ["execute", str(d / "task.yaml"), str(d / "plan.json"), "--time-scale", str(SPEEDUP)]
+    assert runner.invoke(app, [*base, "--url", "http://x"]).exit_code == 2
+    assert runner.invoke(app, [*base, "--controller", "nope"]).exit_code == 2
+    assert runner.invoke(app, ["execute", str(d / "task.yaml"), str(tmp_path / "missing.json")]).exit_code == 2
+    refused = runner.invoke(app, [*base, "--url", "ws://127.0.0.1:9"])  # nothing listens on port 9
+    assert refused.exit_code == 1 and "cannot connect" in refused.output
+    rec = tmp_path / "run.jsonl"
+    with SimProcess(task, SimConfig(speedup=SPEEDUP)) as sim:
+        ok = runner.invoke(app, [*base, "--url", sim.url, "--dry-run", "--record", str(rec)])
+        assert ok.exit_code == 0, ok.output
+        assert runner.invoke(app, [*base, "--url", sim.url, "--record", str(rec)]).exit_code == 2  # no --force
+    with SimProcess(task, SimConfig(speedup=SPEEDUP), car_pose=(0.6, 1.3, 0.0)) as sim:
+        far = runner.invoke(app, [*base, "--url", sim.url])
+        assert far.exit_code == 1 and "refused" in far.output and "from the plan's start" in far.output
+    lines = read_record(rec)
+    assert lines[0]["type"] == "meta" and lines[-1]["type"] == "end" and lines[-1]["outcome"] == "dry-run"
+    assert any(line["type"] == "pose" for line in lines) and not any(line["type"] == "command" for line in lines)
+    json.dumps(lines)
