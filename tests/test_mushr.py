@@ -11,7 +11,11 @@ from __future__ import annotations
 import asyncio
 import json
 import math
+import signal
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,12 +24,16 @@ from relotamp_mushr.record import read_record
 from typer.testing import CliRunner
 
 from relotamp.cli.main import app
+from relotamp.interfaces.controller import Controller, Tracker
 from relotamp.mushrsim.faults import DropLink, Nudge, PoseOffset, StalePose, Timed, parse_fault
 from relotamp.mushrsim.runner import SimProcess
 from relotamp.mushrsim.sim import SimConfig
 from relotamp.plan.io import save_plan
+from relotamp.plan.tracking import create_controller
 from relotamp.planner.planner import plan_task
 from relotamp.planner.replan import goal_error, observed_task
+from relotamp.plugin_manager import default_registry
+from relotamp.registry import ComponentEntry, Registry
 from relotamp.rosbridge import messages
 from relotamp.rosbridge.client import LinkError, RosbridgeClient
 from relotamp.rosbridge.server import RosbridgeServer
@@ -79,6 +87,19 @@ def _run(task, plan, faults=(), ros=1, car_pose=None, sim_ros=None, **options):
         report = MushrExecutor(url=sim.url, ros=ros, time_scale=SPEEDUP, **options).run(task, plan)
         time.sleep(0.6 / SPEEDUP)  # let the simulated car run on past the mux timeout
     return report, sim.record
+
+
+def _moving(sim) -> bool:
+    """Has the simulated car left its start? (asked through a throwaway client)"""
+
+    async def probe() -> bool:
+        poses = []
+        async with RosbridgeClient(sim.url) as c:
+            await c.subscribe("/vrpn_client_node/car/pose", messages.pose_type(1), lambda m, t: poses.append(m))
+            await asyncio.sleep(0.1)
+        return bool(poses) and messages.parse_pose_stamped(poses[-1])[1] != 0.6
+
+    return asyncio.run(probe())
 
 
 def _fault_time(record, kind) -> float:
@@ -254,3 +275,74 @@ def test_cli_exit_codes_and_record(one, tmp_path):
     assert lines[0]["type"] == "meta" and lines[-1]["type"] == "end" and lines[-1]["outcome"] == "dry-run"
     assert any(line["type"] == "pose" for line in lines) and not any(line["type"] == "command" for line in lines)
     json.dumps(lines)
+
+
+def test_ctrl_c_stops_the_car(one):
+    task, plan, d = one
+    with SimProcess(task, SimConfig(speedup=SPEEDUP)) as sim:
+        cmd = [str(Path(sys.executable).parent / "relotamp"), "execute", str(d / "task.yaml"), str(d / "plan.json")]
+        proc = subprocess.Popen(
+            [*cmd, "--url", sim.url, "--time-scale", str(SPEEDUP)], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+        )
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not _moving(sim):
+            time.sleep(0.2)
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGINT)
+        _, stderr = proc.communicate(timeout=30)
+        time.sleep(0.6 / SPEEDUP)
+    record = sim.record
+    assert proc.returncode == 1 and b"interrupted" in stderr and b"Traceback" not in stderr, stderr
+    moving = [c for c in record.commands if c[2] != 0.0]
+    assert moving and record.commands[-1][2] == 0.0  # zero speed was the last word
+    assert record.stop_time(moving[-1][0]) - moving[-1][0] <= 0.2  # it reached the car at once
+
+
+class _Exploding(Controller):
+    """A controller whose tracker fails after `after` commands (a bug mid-run)."""
+
+    def __init__(self, after: int = 60):
+        self.after = after
+
+    def start(self, trajectory, limits):
+        inner = create_controller("pure-pursuit").start(trajectory, limits)
+        outer = self
+
+        class T(Tracker):
+            n = 0
+
+            def command(self, t, state):
+                T.n += 1
+                if T.n > outer.after:
+                    raise ZeroDivisionError("a bug in a controller")
+                return inner.command(t, state)
+
+            finished = property(lambda self: inner.finished)
+            cross_track_error = property(lambda self: inner.cross_track_error)
+
+        return T()
+
+
+def test_an_exception_stops_the_car(one):
+    task, plan, _ = one
+    registry = default_registry()
+    fresh = Registry()
+    for entry in registry:
+        fresh.add(entry)
+    fresh.add(ComponentEntry("controller", "exploding", _Exploding, "", "tests", "tests", "0"))
+    report, record = _run(task, plan, controller="exploding", registry=fresh)
+    assert (report.outcome, report.reason) == ("stopped", "error") and "ZeroDivisionError" in report.message
+    moving = [c for c in record.commands if c[2] != 0.0]
+    assert moving and record.commands[-1][2] == 0.0
+    assert record.stop_time(moving[-1][0]) - moving[-1][0] <= 0.2
+
+
+def test_room_bounds_measure_the_footprint(one):
+    from relotamp_mushr.safety import Halt, RoomBounds
+
+    task, _, _ = one
+    bounds = RoomBounds(task, margin=0.05)
+    assert bounds.outside_by(np.array([0.6, 1.0, 0.0])) < 0
+    assert bounds.outside_by(np.array([0.08, 1.0, 0.0])) == pytest.approx(0.04)  # the rear 0.12 m behind
+    with pytest.raises(Halt, match="outside the room"):
+        bounds.check(np.array([3.7, 1.0, 0.0]), "stopped")  # the bumper 0.075 m past x = 4

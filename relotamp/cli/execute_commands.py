@@ -62,7 +62,7 @@ class ProgressLine:
 
 
 def _where(report, plan) -> str:
-    parts = [f"t = {report.time:.2f} s"]
+    parts = [] if report.outcome == "refused" else [f"t = {report.time:.2f} s"]
     if report.action is not None:
         label = ""
         if report.plan_index == 0 and 0 <= report.action < len(plan.actions):
