@@ -43,11 +43,6 @@ def mushr_sim(
 
     if physics not in ("kinematic", "drake"):
         raise InputError(f"--physics is kinematic or drake, got {physics!r}")
-    if physics == "drake":
-        raise InputError(
-            "--physics drake needs the drake-sim plugin's step-by-step model, which is not in this build yet; "
-            "use --physics kinematic"
-        )
     if not 0 <= port <= 65535:
         raise InputError(f"--port must be in 0-65535, got {port}")
     if record is not None and record.exists() and not force:
@@ -64,6 +59,7 @@ def mushr_sim(
             noise=noise,
             heading_noise=heading_noise,
             frame=parse_pose(frame, "--frame"),
+            step=0.02 if physics == "drake" else SimConfig.step,
         )
         config.topics()
     except ValueError as exc:
@@ -71,7 +67,13 @@ def mushr_sim(
     if duration is not None and not duration > 0:
         raise InputError(f"--duration must be positive, got {duration}")
     the_task = load_task(task)
-    world = KinematicWorld.from_task(the_task, parse_pose(start, "--start") if start else None)
+    car_pose = parse_pose(start, "--start") if start else None
+    if physics == "drake":
+        from relotamp.mushrsim.drake_world import DrakeWorld
+
+        world = DrakeWorld(the_task, car_pose)
+    else:
+        world = KinematicWorld.from_task(the_task, car_pose)
     names = {o.name for o in the_task.objects}
     for f in faults:
         if getattr(f.fault, "name", None) is not None and f.fault.name not in names:

@@ -17,11 +17,18 @@ from relotamp.mushrsim.faults import Timed
 from relotamp.mushrsim.sim import MushrSim, SimConfig, SimRecord
 
 
-def _child(conn: Any, task: Any, config: SimConfig, faults: list[Timed], car_pose: Any, port: int) -> None:
+def _child(
+    conn: Any, task: Any, config: SimConfig, faults: list[Timed], car_pose: Any, port: int, physics: str
+) -> None:
     async def main() -> None:
         from relotamp.mushrsim.world import KinematicWorld
 
-        world = KinematicWorld.from_task(task, car_pose) if car_pose is not None else None
+        if physics == "drake":
+            from relotamp.mushrsim.drake_world import DrakeWorld
+
+            world = DrakeWorld(task, car_pose)
+        else:
+            world = KinematicWorld.from_task(task, car_pose)
         sim = MushrSim(task, config, world=world, faults=faults)
         try:
             url = await sim.start(port=port)
@@ -47,9 +54,11 @@ class SimProcess:
         faults: list[Timed] | None = None,
         car_pose: Any = None,
         port: int = 0,
+        physics: str = "kinematic",
     ):
         self.task, self.config = task, config or SimConfig()
         self.faults, self.car_pose, self.port = list(faults or []), car_pose, port
+        self.physics = physics
         self.url = ""
         self.record: SimRecord | None = None
         self._conn: Any = None
@@ -59,12 +68,14 @@ class SimProcess:
         ctx = mp.get_context("fork")
         self._conn, child = ctx.Pipe()
         self._proc = ctx.Process(
-            target=_child, args=(child, self.task, self.config, self.faults, self.car_pose, self.port), daemon=True
+            target=_child,
+            args=(child, self.task, self.config, self.faults, self.car_pose, self.port, self.physics),
+            daemon=True,
         )
         self._proc.start()
-        if not self._conn.poll(20.0):
+        if not self._conn.poll(60.0):
             self._proc.kill()
-            raise RuntimeError("mushr-sim did not start within 20 s")
+            raise RuntimeError("mushr-sim did not start within 60 s")
         kind, value = self._conn.recv()
         if kind != "url":
             raise RuntimeError(f"mushr-sim failed to start: {value}")

@@ -157,9 +157,10 @@ class MushrSim:
                 target = (loop.time() - self._t0) * cfg.speedup
                 if duration is not None:
                     target = min(target, duration)
-                while self.world.t < target - 1e-12:
+                fixed = getattr(self.world, "fixed_step", False)  # drake: whole steps only
+                while self.world.t < target - (cfg.step if fixed else 0.0) - 1e-12:
                     await self._due_faults()
-                    dt = min(cfg.step, target - self.world.t)
+                    dt = cfg.step if fixed else min(cfg.step, target - self.world.t)
                     self.world.step(dt)
                     self._log()
                     if self.world.t >= next_pub - 1e-9:
