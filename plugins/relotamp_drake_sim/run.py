@@ -1,0 +1,436 @@
+"""The run loop: the controller tracks the timed plan, the plant simulates, we measure.
+
+Every control period (default 50 Hz) the loop measures the car's pose in the plant, asks
+the tracker for a command, drives the car body with the bicycle model (`car.py`) and
+advances the plant by one period (several time steps).  Between periods it reads the
+plant's contact results and the blocks' poses:
+
+* progress: its own `PathProgress` on the trajectory tells which action the car is in and
+  which object (if any) the plan pushes there;
+* slip: while the plan pushes object X, X's pose in the car frame is compared with the one
+  it had when the push began; beyond `slip_distance` or `slip_angle` it left the bumper;
+* unforeseen contacts: any contact other than a block on the floor, or the car on the
+  object it pushes (or approaches or leaves: the push's neighbouring actions);
+* locking: blocks far from the current action's planned sweep (car and carried block,
+  `lock_margin` beyond their reach) have their floating joints locked, which removes their
+  contacts with the floor from the solver.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from relotamp.geometry.se2 import angle_distance, wrap_angle
+from relotamp.plan.model import PUSH_KINDS
+from relotamp_drake_sim.car import KinematicCar
+from relotamp_drake_sim.model import CAR, FLOOR, WALL, PhysicsParams, SimModel, build_model
+
+if TYPE_CHECKING:
+    from relotamp.interfaces.controller import Controller
+    from relotamp.plan.model import Plan
+    from relotamp.plan.timing import TimedTrajectory
+    from relotamp.task.model import Task
+
+
+@dataclass(frozen=True)
+class RunParams:
+    """How the run is driven and judged (docs/simulation.md)."""
+
+    control_period: float = 0.02
+    position_tol: float = 0.03
+    heading_tol: float = 0.1
+    slip_distance: float = 0.02
+    slip_angle: float = 0.1
+    lock_far: bool = True
+    lock_margin: float = 0.3
+    settle_time: float = 0.5
+    timeout_factor: float = 2.0  # give up at this multiple of the plan's duration (+ 10 s)
+    min_contact_force: float = 1e-3  # N; weaker contacts are numerical grazes
+
+    def __post_init__(self) -> None:
+        for name in ("control_period", "slip_distance", "slip_angle", "timeout_factor"):
+            v = float(getattr(self, name))
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a positive number, got {v}")
+        for name in ("position_tol", "heading_tol", "lock_margin", "settle_time", "min_contact_force"):
+            v = float(getattr(self, name))
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must be a non-negative number, got {v}")
+
+
+@dataclass
+class ContactEvent:
+    """A contact the plan did not foresee: the two bodies, when it began and ended
+    (simulated s), the action it happened in, and its peak normal force (N)."""
+
+    a: str
+    b: str
+    start: float
+    end: float
+    action: int
+    max_force: float
+
+    @property
+    def involves_wall(self) -> bool:
+        return WALL in (self.a, self.b)
+
+
+@dataclass
+class SlipEvent:
+    """A pushed object that left the bumper: when, in which action, how far (m, rad)."""
+
+    object: str
+    action: int
+    time: float
+    distance: float
+    angle: float
+
+
+@dataclass
+class RunResult:
+    """Everything the loop measured; `report.py` turns it into a `SimulationReport`."""
+
+    final_poses: dict[str, tuple[float, float, float]]
+    position_errors: dict[str, float]
+    heading_errors: dict[str, float]
+    within_tolerance: dict[str, bool]
+    max_slip: dict[str, tuple[float, float]]  # object -> (m, rad) largest drift while pushed
+    slips: list[SlipEvent]
+    contacts: list[ContactEvent]
+    tipped: list[str]
+    max_cross_track: float
+    finished: bool
+    sim_time: float
+    wall_time: float
+    plan_duration: float
+    n_steps: int
+    params: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
+
+
+def heading_error(task: Task, name: str, theta: float) -> float:
+    """The heading error to the assigned goal as the verifier measures it: against the
+    goal's explicit orientations, or modulo the shape's symmetry period."""
+    goal = task.goal(task.resolved_assignment()[name])
+    if goal.orientations:
+        return float(np.min(angle_distance(theta, np.asarray(goal.orientations, dtype=float))))
+    period = task.object(name).shape.polygon().symmetry_period
+    return float(angle_distance(theta, goal.pose.theta, period))
+
+
+def _planned_states(task: Task, plan: Plan, traj: TimedTrajectory) -> list[dict[str, np.ndarray]]:
+    """Per action, the planned pose of every object when the action starts (the carried
+    object moves rigidly with the bumper, as the verifier tracks it)."""
+    from relotamp.geometry.footprint import RobotFootprint
+
+    fp = RobotFootprint(rear=task.robot.rear, front=task.robot.front, width=task.robot.width)
+    state = {o.name: np.array(o.pose.as_tuple(), dtype=float) for o in task.objects}
+    out = []
+    for ai, action in enumerate(plan.actions):
+        out.append({k: v.copy() for k, v in state.items()})
+        if action.kind in PUSH_KINDS and action.object in state and action.face is not None:
+            rows = np.flatnonzero(traj.action == ai)
+            if len(rows):
+                poly = task.object(action.object).shape.polygon()
+                state[action.object] = fp.carried_object_pose(traj.pose[rows[-1]], poly, action.face)
+    return out
+
+
+def active_sets(task: Task, plan: Plan, traj: TimedTrajectory, margin: float) -> list[set[str]]:
+    """Per action, the objects that must stay free: those within `margin` of the reach of
+    the car's planned path, or of the carried object's, in that action or a neighbour."""
+    r = task.robot
+    car_reach = math.hypot(max(r.front, r.rear), r.width / 2)
+    radius = {o.name: o.shape.polygon().circumradius for o in task.objects}
+    states = _planned_states(task, plan, traj)
+    near: list[set[str]] = []
+    for ai, action in enumerate(plan.actions):
+        rows = np.flatnonzero(traj.action == ai)
+        keep: set[str] = set()
+        if action.kind in PUSH_KINDS and action.object:
+            keep.add(action.object)
+        if len(rows):
+            P = traj.pose[rows, :2]
+            centres = [(P, car_reach)]
+            if action.kind in PUSH_KINDS and action.object in radius and action.face is not None:
+                from relotamp.geometry.footprint import RobotFootprint
+
+                fp = RobotFootprint(rear=r.rear, front=r.front, width=r.width)
+                poly = task.object(action.object).shape.polygon()
+                centres.append((fp.carried_object_pose(traj.pose[rows], poly, action.face)[:, :2], radius[action.object]))
+            for name, pose in states[ai].items():
+                for pts, reach in centres:
+                    d = np.min(np.hypot(*(pts - pose[:2]).T))
+                    if d <= reach + radius[name] + margin:
+                        keep.add(name)
+                        break
+        near.append(keep)
+    return [near[i] | (near[i - 1] if i else set()) | (near[i + 1] if i + 1 < len(near) else set()) for i in range(len(near))]
+
+
+class _Contacts:
+    """Reads the plant's contact results into per-pair events."""
+
+    def __init__(self, model: SimModel, plant_context: Any, min_force: float):
+        self.model = model
+        self.context = plant_context
+        self.port = model.plant.get_contact_results_output_port()
+        self.min_force = min_force
+        self.open: dict[tuple[str, str], ContactEvent] = {}
+        self.events: list[ContactEvent] = []
+
+    def pairs(self) -> dict[tuple[str, str], float]:
+        """(owner, owner) -> normal force (N) of every current contact, owners sorted."""
+        results = self.port.Eval(self.context)
+        owner = self.model.owner
+        out: dict[tuple[str, str], float] = {}
+        for i in range(results.num_hydroelastic_contacts()):
+            info = results.hydroelastic_contact_info(i)
+            surface = info.contact_surface()
+            a, b = owner.get(surface.id_M(), "?"), owner.get(surface.id_N(), "?")
+            f = float(np.linalg.norm(info.F_Ac_W().translational()))
+            key = (a, b) if a <= b else (b, a)
+            out[key] = out.get(key, 0.0) + f
+        for i in range(results.num_point_pair_contacts()):
+            info = results.point_pair_contact_info(i)
+            pair = info.point_pair()
+            a, b = owner.get(pair.id_A, "?"), owner.get(pair.id_B, "?")
+            f = float(np.linalg.norm(info.contact_force()))
+            key = (a, b) if a <= b else (b, a)
+            out[key] = out.get(key, 0.0) + f
+        return out
+
+    def update(self, t: float, action: int, allowed: Callable[[str, str], bool]) -> None:
+        seen = set()
+        for (a, b), f in self.pairs().items():
+            if f < self.min_force or allowed(a, b):
+                continue
+            seen.add((a, b))
+            ev = self.open.get((a, b))
+            if ev is None:
+                ev = ContactEvent(a, b, t, t, action, f)
+                self.open[(a, b)] = ev
+                self.events.append(ev)
+            ev.end = t
+            ev.max_force = max(ev.max_force, f)
+        for key in [k for k in self.open if k not in seen]:
+            del self.open[key]
+
+
+class _Progress:
+    """Which action the car is in, from its measured pose (part A's `PathProgress`)."""
+
+    def __init__(self, traj: TimedTrajectory):
+        from relotamp.plan.tracking import PathProgress
+
+        self.traj = traj
+        self.progress = PathProgress(traj)
+
+    def update(self, pose: np.ndarray, speed: float) -> int:
+        """The row the car is at; moves on to the next run once the car rests at a run's end."""
+        p = self.progress
+        p.update(pose[:2])
+        while not p.done and p.remaining(pose) <= 0.02 and abs(speed) < 0.011:
+            if not p.next_run():
+                break
+            p.update(pose[:2])
+        return int(p.index) if not p.done else len(self.traj) - 1
+
+
+def simulate_plan(
+    task: Task,
+    plan: Plan,
+    controller: Controller,
+    physics: PhysicsParams | None = None,
+    params: RunParams | None = None,
+    *,
+    meshcat: Any = None,
+    progress: Callable[[float, float], None] | None = None,
+) -> RunResult:
+    """Run `plan` in the plant with `controller` tracking its timed trajectory; the plan is
+    not modified.  `progress(t_sim, t_expected)` is called about once per simulated second."""
+    from pydrake.systems.analysis import Simulator
+
+    from relotamp.plan.timing import time_plan
+
+    physics = physics or PhysicsParams()
+    params = params or RunParams()
+    traj = time_plan(plan, task.robot)
+    limits = task.robot.car_limits()
+    model = build_model(task, physics, meshcat=meshcat)
+    simulator = Simulator(model.diagram)
+    simulator.set_publish_every_time_step(False)
+    root = simulator.get_mutable_context()
+    pc = model.plant.GetMyMutableContextFromRoot(root)
+    car = KinematicCar(model.car_joint, pc, limits)
+    tracker = controller.start(traj, limits)
+    where = _Progress(traj)
+    contacts = _Contacts(model, pc, params.min_contact_force)
+    names = [o.name for o in task.objects]
+    joints = {n: _floating_joint(model, n) for n in names}
+
+    actions = plan.actions
+    pushed = [a.object if a.kind in PUSH_KINDS else None for a in actions]
+    active = active_sets(task, plan, traj, params.lock_margin) if params.lock_far else None
+    locked: set[str] = set()
+
+    def set_locks(ai: int) -> None:
+        if active is None:
+            return
+        want = {n for n in names if n not in active[ai]} if 0 <= ai < len(active) else set()
+        for n in locked - want:
+            joints[n].Unlock(pc)
+        for n in want - locked:
+            joints[n].Lock(pc)
+        locked.clear()
+        locked.update(want)
+
+    def allowed(a: str, b: str) -> bool:
+        """Foreseen: a block on the floor; the car on the object it pushes, approaches or leaves."""
+        if FLOOR in (a, b):
+            return True
+        if CAR in (a, b):
+            other = b if a == CAR else a
+            near = {pushed[i] for i in (cur_action - 1, cur_action, cur_action + 1) if 0 <= i < len(pushed)}
+            return other in near
+        return False
+
+    simulator.Initialize()
+    if model.visualizer is not None:
+        model.visualizer.StartRecording(set_transforms_while_recording=False)
+    period = params.control_period
+    t = 0.0
+    t_limit = params.timeout_factor * traj.duration + 10.0
+    cur_action = -1
+    slip_ref: dict[str, np.ndarray] = {}
+    max_slip = {n: (0.0, 0.0) for n in names}
+    slips: list[SlipEvent] = []
+    slipped: set[tuple[str, int]] = set()
+    max_ct = 0.0
+    last_report = -1.0
+    n_steps = 0
+    wall0 = time.perf_counter()
+    finished = False
+    while t < t_limit:
+        state = car.state()
+        row = where.update(np.array([state.x, state.y, state.theta]), state.speed)
+        ai = int(traj.action[row]) if len(traj) else -1
+        pushing = str(traj.pushing[row]) if len(traj) else ""
+        if ai != cur_action:
+            cur_action = ai
+            set_locks(ai)
+        command = tracker.command(t, state)
+        max_ct = max(max_ct, float(tracker.cross_track_error))
+        # slip: the pushed object's pose in the car frame, against the push's first one
+        for n in list(slip_ref):
+            if n != pushing:
+                del slip_ref[n]
+        if pushing:
+            X_RO = _in_car_frame(car.pose(), _block_pose(model, pc, pushing))
+            ref = slip_ref.setdefault(pushing, X_RO)
+            d = float(np.hypot(*(X_RO[:2] - ref[:2])))
+            a = float(abs(wrap_angle(X_RO[2] - ref[2])))
+            m = max_slip[pushing]
+            max_slip[pushing] = (max(m[0], d), max(m[1], a))
+            if (d > params.slip_distance or a > params.slip_angle) and (pushing, ai) not in slipped:
+                slipped.add((pushing, ai))
+                slips.append(SlipEvent(pushing, ai, t, d, a))
+        if tracker.finished and abs(state.speed) < 1e-9:
+            finished = True
+            break
+        car.apply(command, period)
+        t += period
+        simulator.AdvanceTo(t)
+        n_steps += 1
+        contacts.update(t, cur_action, allowed)
+        if progress is not None and t - last_report >= 1.0:
+            last_report = t
+            progress(t, traj.duration)
+    # let the blocks come to rest with the car stopped, then measure
+    car.stop()
+    set_locks(-1)
+    t_end = t + params.settle_time
+    while t < t_end - 1e-12:
+        car.stop()
+        t = min(t + period, t_end)
+        simulator.AdvanceTo(t)
+        contacts.update(t, cur_action, allowed)
+    wall = time.perf_counter() - wall0
+    if progress is not None:
+        progress(t, traj.duration)
+    if model.visualizer is not None:
+        model.visualizer.StopRecording()
+        model.visualizer.PublishRecording()
+
+    final, pos_err, head_err, ok, tipped = {}, {}, {}, {}, []
+    assignment = task.resolved_assignment()
+    for n in names:
+        X = model.plant.GetFreeBodyPose(pc, model.blocks[n])
+        p = X.translation()
+        rpy = X.rotation().ToRollPitchYaw()
+        if abs(rpy.roll_angle()) > 0.3 or abs(rpy.pitch_angle()) > 0.3:
+            tipped.append(n)
+        theta = float(wrap_angle(rpy.yaw_angle()))
+        final[n] = (float(p[0]), float(p[1]), theta)
+        goal = task.goal(assignment[n]).pose
+        pos_err[n] = float(math.hypot(p[0] - goal.x, p[1] - goal.y))
+        head_err[n] = heading_error(task, n, theta)
+        ok[n] = pos_err[n] <= params.position_tol and head_err[n] <= params.heading_tol and n not in tipped
+    return RunResult(
+        final_poses=final,
+        position_errors=pos_err,
+        heading_errors=head_err,
+        within_tolerance=ok,
+        max_slip=max_slip,
+        slips=slips,
+        contacts=contacts.events,
+        tipped=tipped,
+        max_cross_track=max_ct,
+        finished=finished,
+        sim_time=t,
+        wall_time=wall,
+        plan_duration=traj.duration,
+        n_steps=n_steps,
+        params={"time_step": physics.time_step, "contact_model": physics.contact_model},
+    )
+
+
+def _floating_joint(model: SimModel, name: str) -> Any:
+    """The floating joint Drake gave the free block `name` at Finalize."""
+    plant = model.plant
+    body = model.blocks[name]
+    for j in range(plant.num_joints()):
+        joint = plant.get_joint(_joint_index(j))
+        if joint.child_body().index() == body.index():
+            return joint
+    raise RuntimeError(f"block {name} has no floating joint")
+
+
+def _joint_index(i: int) -> Any:
+    from pydrake.multibody.tree import JointIndex
+
+    return JointIndex(i)
+
+
+def _block_pose(model: SimModel, pc: Any, name: str) -> np.ndarray:
+    X = model.plant.GetFreeBodyPose(pc, model.blocks[name])
+    p = X.translation()
+    return np.array([float(p[0]), float(p[1]), float(X.rotation().ToRollPitchYaw().yaw_angle())])
+
+
+def _in_car_frame(X_WR: np.ndarray, X_WO: np.ndarray) -> np.ndarray:
+    c, s = math.cos(X_WR[2]), math.sin(X_WR[2])
+    d = X_WO[:2] - X_WR[:2]
+    return np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1], float(wrap_angle(X_WO[2] - X_WR[2]))])
+
+
+__all__ = ["RunParams", "RunResult", "ContactEvent", "SlipEvent", "simulate_plan", "active_sets", "heading_error"]
