@@ -1,0 +1,1 @@
+"""Built-in physics validation: a Drake MultibodyPlant simulation of a plan (`drake-sim`)."""

@@ -109,6 +109,8 @@ class SimModel:
     car_joint: Any
     blocks: dict[str, Any]  # object name -> free body
     owner: dict[Any, str] = field(default_factory=dict)  # GeometryId -> floor | wall | car | object
+    base_geometry: dict[str, Any] = field(default_factory=dict)  # object -> its base slab's GeometryId
+    floor_geometry: Any = None
     meshcat: Any = None
     visualizer: Any = None
 
@@ -288,6 +290,8 @@ def build_model(task: Task, params: PhysicsParams, *, meshcat: Any = None) -> Si
         car_joint=joint,
         blocks=blocks,
         owner=owner,
+        base_geometry=dict(zip([o.name for o in task.objects], base_ids, strict=True)),
+        floor_geometry=floor_id,
         meshcat=meshcat,
         visualizer=visualizer,
     )

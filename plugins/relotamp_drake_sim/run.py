@@ -27,9 +27,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from relotamp.geometry.se2 import angle_distance, wrap_angle
+from relotamp.interfaces.simulator import ContactRecord, SlipRecord
 from relotamp.plan.model import PUSH_KINDS
 from relotamp_drake_sim.car import KinematicCar
-from relotamp_drake_sim.model import CAR, FLOOR, WALL, PhysicsParams, SimModel, build_model
+from relotamp_drake_sim.model import CAR, FLOOR, PhysicsParams, SimModel, build_model
 
 if TYPE_CHECKING:
     from relotamp.interfaces.controller import Controller
@@ -65,9 +66,8 @@ class RunParams:
 
 
 @dataclass
-class ContactEvent:
-    """A contact the plan did not foresee: the two bodies, when it began and ended
-    (simulated s), the action it happened in, and its peak normal force (N)."""
+class _OpenContact:
+    """A contact being tracked while it lasts (frozen into a `ContactRecord` at the end)."""
 
     a: str
     b: str
@@ -76,20 +76,8 @@ class ContactEvent:
     action: int
     max_force: float
 
-    @property
-    def involves_wall(self) -> bool:
-        return WALL in (self.a, self.b)
-
-
-@dataclass
-class SlipEvent:
-    """A pushed object that left the bumper: when, in which action, how far (m, rad)."""
-
-    object: str
-    action: int
-    time: float
-    distance: float
-    angle: float
+    def record(self) -> ContactRecord:
+        return ContactRecord(self.a, self.b, self.start, self.end, self.action, self.max_force)
 
 
 @dataclass
@@ -101,20 +89,28 @@ class RunResult:
     heading_errors: dict[str, float]
     within_tolerance: dict[str, bool]
     max_slip: dict[str, tuple[float, float]]  # object -> (m, rad) largest drift while pushed
-    slips: list[SlipEvent]
-    contacts: list[ContactEvent]
+    slips: list[SlipRecord]
+    contacts: list[ContactRecord]
     tipped: list[str]
     max_cross_track: float
     finished: bool
     sim_time: float
     wall_time: float
+    cpu_time: float
     plan_duration: float
     n_steps: int
     params: dict[str, Any] = field(default_factory=dict)
 
     @property
     def real_time_factor(self) -> float:
+        """Simulated seconds per wall-clock second of the run loop."""
         return self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
+
+    @property
+    def cpu_real_time_factor(self) -> float:
+        """Simulated seconds per CPU second of this process: the one-core figure, which
+        other load on the machine does not change."""
+        return self.sim_time / self.cpu_time if self.cpu_time > 0 else math.inf
 
 
 def heading_error(task: Task, name: str, theta: float) -> float:
@@ -185,8 +181,8 @@ class _Contacts:
         self.context = plant_context
         self.port = model.plant.get_contact_results_output_port()
         self.min_force = min_force
-        self.open: dict[tuple[str, str], ContactEvent] = {}
-        self.events: list[ContactEvent] = []
+        self.open: dict[tuple[str, str], _OpenContact] = {}
+        self.events: list[_OpenContact] = []
 
     def pairs(self) -> dict[tuple[str, str], float]:
         """(owner, owner) -> normal force (N) of every current contact, owners sorted."""
@@ -217,7 +213,7 @@ class _Contacts:
             seen.add((a, b))
             ev = self.open.get((a, b))
             if ev is None:
-                ev = ContactEvent(a, b, t, t, action, f)
+                ev = _OpenContact(a, b, t, t, action, f)
                 self.open[(a, b)] = ev
                 self.events.append(ev)
             ev.end = t
@@ -258,6 +254,7 @@ def simulate_plan(
 ) -> RunResult:
     """Run `plan` in the plant with `controller` tracking its timed trajectory; the plan is
     not modified.  `progress(t_sim, t_expected)` is called about once per simulated second."""
+    from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
     from pydrake.systems.analysis import Simulator
 
     from relotamp.plan.timing import time_plan
@@ -268,7 +265,6 @@ def simulate_plan(
     limits = task.robot.car_limits()
     model = build_model(task, physics, meshcat=meshcat)
     simulator = Simulator(model.diagram)
-    simulator.set_publish_every_time_step(False)
     root = simulator.get_mutable_context()
     pc = model.plant.GetMyMutableContextFromRoot(root)
     car = KinematicCar(model.car_joint, pc, limits)
@@ -281,18 +277,28 @@ def simulate_plan(
     actions = plan.actions
     pushed = [a.object if a.kind in PUSH_KINDS else None for a in actions]
     active = active_sets(task, plan, traj, params.lock_margin) if params.lock_far else None
-    locked: set[str] = set()
+    locked: dict[str, Any] = {}  # object -> the transient filter of its floor contact
+    sg_context = model.scene_graph.GetMyMutableContextFromRoot(root)
 
     def set_locks(ai: int) -> None:
+        """Lock the joints of the blocks far from action `ai` and drop their floor contact
+        (a locked block cannot move, so its contact with the floor only costs time)."""
         if active is None:
             return
         want = {n for n in names if n not in active[ai]} if 0 <= ai < len(active) else set()
-        for n in locked - want:
+        if want == set(locked):
+            return
+        filters = model.scene_graph.collision_filter_manager(sg_context)
+        for n in set(locked) - want:
+            filters.RemoveDeclaration(locked.pop(n))
             joints[n].Unlock(pc)
-        for n in want - locked:
+        for n in want - set(locked):
             joints[n].Lock(pc)
-        locked.clear()
-        locked.update(want)
+            locked[n] = filters.ApplyTransient(
+                CollisionFilterDeclaration().ExcludeBetween(
+                    GeometrySet(model.base_geometry[n]), GeometrySet(model.floor_geometry)
+                )
+            )
 
     def allowed(a: str, b: str) -> bool:
         """Foreseen: a block on the floor; the car on the object it pushes, approaches or leaves."""
@@ -313,12 +319,13 @@ def simulate_plan(
     cur_action = -1
     slip_ref: dict[str, np.ndarray] = {}
     max_slip = {n: (0.0, 0.0) for n in names}
-    slips: list[SlipEvent] = []
+    slips: list[SlipRecord] = []
     slipped: set[tuple[str, int]] = set()
     max_ct = 0.0
     last_report = -1.0
     n_steps = 0
     wall0 = time.perf_counter()
+    cpu0 = time.process_time()
     finished = False
     while t < t_limit:
         state = car.state()
@@ -343,7 +350,7 @@ def simulate_plan(
             max_slip[pushing] = (max(m[0], d), max(m[1], a))
             if (d > params.slip_distance or a > params.slip_angle) and (pushing, ai) not in slipped:
                 slipped.add((pushing, ai))
-                slips.append(SlipEvent(pushing, ai, t, d, a))
+                slips.append(SlipRecord(pushing, ai, t, d, a))
         if tracker.finished and abs(state.speed) < 1e-9:
             finished = True
             break
@@ -365,6 +372,7 @@ def simulate_plan(
         simulator.AdvanceTo(t)
         contacts.update(t, cur_action, allowed)
     wall = time.perf_counter() - wall0
+    cpu = time.process_time() - cpu0
     if progress is not None:
         progress(t, traj.duration)
     if model.visualizer is not None:
@@ -392,12 +400,13 @@ def simulate_plan(
         within_tolerance=ok,
         max_slip=max_slip,
         slips=slips,
-        contacts=contacts.events,
+        contacts=[e.record() for e in contacts.events],
         tipped=tipped,
         max_cross_track=max_ct,
         finished=finished,
         sim_time=t,
         wall_time=wall,
+        cpu_time=cpu,
         plan_duration=traj.duration,
         n_steps=n_steps,
         params={"time_step": physics.time_step, "contact_model": physics.contact_model},
@@ -433,4 +442,4 @@ def _in_car_frame(X_WR: np.ndarray, X_WO: np.ndarray) -> np.ndarray:
     return np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1], float(wrap_angle(X_WO[2] - X_WR[2]))])
 
 
-__all__ = ["RunParams", "RunResult", "ContactEvent", "SlipEvent", "simulate_plan", "active_sets", "heading_error"]
+__all__ = ["RunParams", "RunResult", "simulate_plan", "active_sets", "heading_error"]

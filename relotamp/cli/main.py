@@ -16,6 +16,7 @@ from relotamp.cli import (
     plugin_commands,
     report_commands,
     scenario_commands,
+    simulate_commands,
     task_commands,
     view_commands,
 )
@@ -60,6 +61,8 @@ app.command("plan")(plan_commands.plan)
 app.command("methods")(plan_commands.methods)
 app.command("verify")(plan_file_commands.verify)
 app.command("export")(plan_file_commands.export)
+app.command("simulate")(simulate_commands.simulate)
+app.command("bench-sim")(simulate_commands.bench_sim)
 app.command("view")(view_commands.view)
 app.command("draw")(view_commands.draw)
 app.command("bench")(bench_suite_commands.bench)

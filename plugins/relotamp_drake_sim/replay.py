@@ -1,0 +1,67 @@
+"""The `--html` replay: a Meshcat recording of the simulated run, with the plan's path,
+goals and prerelocations as a ghost drawn by the Meshcat viewer plugin (the same scene
+code as `relotamp view`)."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from relotamp.errors import InputError
+
+if TYPE_CHECKING:
+    from relotamp.plan.model import Plan
+    from relotamp.task.model import Task
+
+#: what the viewer draws that the simulation shows itself (room, blocks, car, their labels)
+_DUPLICATES = ("room", "objects", "robot", "labels/objects", "assignment")
+
+
+def new_meshcat() -> Any:
+    """A Meshcat on localhost, not announced (only its StaticHtml page is used)."""
+    import logging
+
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    logging.getLogger("drake").setLevel(logging.WARNING)
+    params = MeshcatParams()
+    params.host = "localhost"
+    params.show_stats_plot = False
+    try:
+        return Meshcat(params)
+    except RuntimeError as exc:
+        raise InputError(f"cannot start Meshcat: {exc}") from None
+
+
+def draw_ghost(meshcat: Any, task: Task, plan: Plan) -> None:
+    """The plan as a ghost: its paths by kind, goal tiles and names, prerelocation marks."""
+    from relotamp.figures import build_scene
+    from relotamp_meshcat_viewer.scene import ROOT, draw_scene
+
+    draw_scene(meshcat, build_scene(task, plan, graph=False), labels=True, graph_visible=False)
+    for leaf in _DUPLICATES:
+        meshcat.Delete(f"{ROOT}/{leaf}")
+    meshcat.SetProperty("/drake/proximity", "visible", False)
+
+
+def write_page(meshcat: Any, path: Path, title: str, overwrite: bool) -> Path:
+    """Write Meshcat's self-contained page (with the recording) to `path`, atomically."""
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise InputError(f"{path} exists; pass --force to overwrite it")
+    page = meshcat.StaticHtml().replace("<title>Drake MeshCat</title>", f"<title>{title}</title>", 1)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".relotamp-", suffix=".html", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(page)
+        umask = os.umask(0o022)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
