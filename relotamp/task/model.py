@@ -9,11 +9,14 @@ field path and line.
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from relotamp.task.angles import Angle
+
+if TYPE_CHECKING:
+    from relotamp.interfaces.controller import CarLimits
 
 SCHEMA_VERSION = 1
 
@@ -130,14 +133,24 @@ class Robot(_Model):
         "servo (0.1-0.2 s per 60 deg at the horn, less at the wheels): lock to lock in 0.34 s",
     )
 
-    @field_validator("push_speed", "transit_speed", "max_acceleration", "max_steering", "max_steering_rate")
+    #: the driving limits: they time and track a plan, but the planner ignores them (and so
+    #: does the task hash, `relotamp.plan.model.task_hash`)
+    DRIVING_FIELDS: ClassVar[tuple[str, ...]] = (
+        "push_speed",
+        "transit_speed",
+        "max_acceleration",
+        "max_steering",
+        "max_steering_rate",
+    )
+
+    @field_validator(*DRIVING_FIELDS)
     @classmethod
     def _finite_limit(cls, v: float) -> float:
         if not math.isfinite(v):
             raise ValueError("must be a finite number")
         return v
 
-    def car_limits(self):
+    def car_limits(self) -> CarLimits:
         """The `CarLimits` a controller tracks with (speed limit: the larger cruise speed)."""
         from relotamp.interfaces.controller import CarLimits
 
