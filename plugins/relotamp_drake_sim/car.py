@@ -44,9 +44,7 @@ class KinematicCar:
         """Drive toward `command` for `period` seconds: set the joint velocities that carry
         the body from its measured pose to the bicycle model's pose after the period."""
         pose = self.pose()
-        nxt, v, d = bicycle_step(
-            self.limits, pose, self.speed, self.steering, command.speed, command.steering, period
-        )
+        nxt, v, d = bicycle_step(self.limits, pose, self.speed, self.steering, command.speed, command.steering, period)
         self.speed, self.steering = float(v), float(d)
         dxy = (nxt[:2] - pose[:2]) / period
         dth = math.remainder(float(nxt[2]) - float(pose[2]), 2 * math.pi) / period

@@ -56,8 +56,8 @@ class PhysicsParams:
     contact_approximation: str = "lagged"
     floor_friction: float = 0.35
     block_height: float = 0.15
-    hydroelastic_modulus: float = 5.0e6
-    dissipation: float = 5.0  # Hunt-Crossley (s/m)
+    hydroelastic_modulus: float = 1.0e6
+    dissipation: float = 20.0  # Hunt-Crossley (s/m)
     near_rigid_threshold: float = 1.0  # SAP's beta
     car_mass: float = 500.0
     car_height: float = 0.12
@@ -155,7 +155,6 @@ def build_model(task: Task, params: PhysicsParams, *, meshcat: Any = None) -> Si
         CollisionFilterDeclaration,
         GeometrySet,
         ProximityProperties,
-        Rgba,
     )
     from pydrake.math import RigidTransform, RollPitchYaw
     from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlantConfig
@@ -258,9 +257,7 @@ def build_model(task: Task, params: PhysicsParams, *, meshcat: Any = None) -> Si
     owner[chassis_id] = owner[bumper_id] = CAR
     plant.RegisterVisualGeometry(car, X_chassis, chassis, "chassis_visual", np.array([0.2, 0.4, 0.85, 1.0]))
     plant.RegisterVisualGeometry(car, X_bumper, bumper, "bumper_visual", np.array([0.1, 0.1, 0.1, 1.0]))
-    joint = plant.AddJoint(
-        PlanarJoint("car_planar", plant.world_frame(), car.body_frame(), damping=np.zeros(3))
-    )
+    joint = plant.AddJoint(PlanarJoint("car_planar", plant.world_frame(), car.body_frame(), damping=np.zeros(3)))
     plant.Finalize()
 
     # The blocks' base slabs see only the floor; their sides never see it.
@@ -273,7 +270,7 @@ def build_model(task: Task, params: PhysicsParams, *, meshcat: Any = None) -> Si
 
     for spec in task.objects:
         x, y, th = spec.pose.as_tuple()
-        plant.SetDefaultFreeBodyPose(blocks[spec.name], RigidTransform(RollPitchYaw(0, 0, th), [x, y, 0.0]))
+        plant.SetDefaultFloatingBaseBodyPose(blocks[spec.name], RigidTransform(RollPitchYaw(0, 0, th), [x, y, 0.0]))
     joint.set_default_pose([r.start.x, r.start.y], r.start.theta)
 
     visualizer = None

@@ -37,8 +37,9 @@ def new_meshcat() -> Any:
 
 def draw_ghost(meshcat: Any, task: Task, plan: Plan) -> None:
     """The plan as a ghost: its paths by kind, goal tiles and names, prerelocation marks."""
-    from relotamp.figures import build_scene
     from relotamp_meshcat_viewer.scene import ROOT, draw_scene
+
+    from relotamp.figures import build_scene
 
     draw_scene(meshcat, build_scene(task, plan, graph=False), labels=True, graph_visible=False)
     for leaf in _DUPLICATES:

@@ -41,6 +41,7 @@ def make_report(result: RunResult, params: RunParams, physics: PhysicsParams, co
             "control_period": params.control_period,
             "lock_far": params.lock_far,
             "steps": result.n_steps,
+            "car_final_pose": list(result.car_final_pose),
         },
         within_tolerance=dict(result.within_tolerance),
         position_tol=params.position_tol,

@@ -99,6 +99,7 @@ class RunResult:
     cpu_time: float
     plan_duration: float
     n_steps: int
+    car_final_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
     params: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -162,7 +163,9 @@ def active_sets(task: Task, plan: Plan, traj: TimedTrajectory, margin: float) ->
 
                 fp = RobotFootprint(rear=r.rear, front=r.front, width=r.width)
                 poly = task.object(action.object).shape.polygon()
-                centres.append((fp.carried_object_pose(traj.pose[rows], poly, action.face)[:, :2], radius[action.object]))
+                centres.append(
+                    (fp.carried_object_pose(traj.pose[rows], poly, action.face)[:, :2], radius[action.object])
+                )
             for name, pose in states[ai].items():
                 for pts, reach in centres:
                     d = np.min(np.hypot(*(pts - pose[:2]).T))
@@ -170,7 +173,10 @@ def active_sets(task: Task, plan: Plan, traj: TimedTrajectory, margin: float) ->
                         keep.add(name)
                         break
         near.append(keep)
-    return [near[i] | (near[i - 1] if i else set()) | (near[i + 1] if i + 1 < len(near) else set()) for i in range(len(near))]
+    return [
+        near[i] | (near[i - 1] if i else set()) | (near[i + 1] if i + 1 < len(near) else set())
+        for i in range(len(near))
+    ]
 
 
 class _Contacts:
@@ -409,6 +415,7 @@ def simulate_plan(
         cpu_time=cpu,
         plan_duration=traj.duration,
         n_steps=n_steps,
+        car_final_pose=tuple(float(v) for v in car.pose()),
         params={"time_step": physics.time_step, "contact_model": physics.contact_model},
     )
 

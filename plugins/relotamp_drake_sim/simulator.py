@@ -28,11 +28,15 @@ class DrakeSimulator(Simulator):
     ...), plus `controller` (a registered controller name) and `controller_options`.
     """
 
-    def __init__(self, controller: str = "pure-pursuit", controller_options: dict[str, Any] | None = None, **options: Any):
+    def __init__(
+        self, controller: str = "pure-pursuit", controller_options: dict[str, Any] | None = None, **options: Any
+    ):
         unknown = sorted(set(options) - _PHYSICS - _RUN)
         if unknown:
             known = ", ".join(sorted(_PHYSICS | _RUN))
-            raise ValueError(f"unknown drake-sim option(s) {', '.join(unknown)}; known: controller, controller_options, {known}")
+            raise ValueError(
+                f"unknown drake-sim option(s) {', '.join(unknown)}; known: controller, controller_options, {known}"
+            )
         self.physics = PhysicsParams(**{k: v for k, v in options.items() if k in _PHYSICS})
         self.params = RunParams(**{k: v for k, v in options.items() if k in _RUN})
         self.controller_name = controller

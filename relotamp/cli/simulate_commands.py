@@ -171,7 +171,9 @@ def simulate(
     html: Path | None = typer.Option(None, "--html", help="write a Meshcat page replaying the simulation"),
     as_json: bool = typer.Option(False, "--json", help="print the report as one JSON document"),
     dt: float | None = typer.Option(None, "--dt", help="plant time step (s; default the simulator's, 4 ms)"),
-    controller: str = typer.Option(DEFAULT_CONTROLLER, "--controller", help="registered controller that tracks the plan"),
+    controller: str = typer.Option(
+        DEFAULT_CONTROLLER, "--controller", help="registered controller that tracks the plan"
+    ),
     tolerance: str | None = typer.Option(
         None, "--tolerance", help="goal tolerance METRES[,RADIANS] (default 0.03,0.1; heading modulo symmetry)"
     ),
@@ -247,7 +249,9 @@ def _quantiles(values: list[float]) -> str:
 def bench_sim(
     plans: list[Path] = typer.Argument(..., help="plan files, or directories searched for *.json plans"),
     task: list[str] = typer.Option(
-        [], "--task", help="the task of the plans (once for all, or once per plan in order); default: the plan's task name"
+        [],
+        "--task",
+        help="the task of the plans (once for all, or once per plan in order); default: the plan's task name",
     ),
     dt: float | None = typer.Option(None, "--dt", help="plant time step (s)"),
     controller: str = typer.Option(DEFAULT_CONTROLLER, "--controller", help="registered controller"),
@@ -280,7 +284,18 @@ def bench_sim(
         write_new_file(out_path, "\n".join(lines) + "\n", force)
 
     table = Table(title=f"bench-sim: {len(rows)} plans, {simulator} / {controller}", title_justify="left")
-    for col in ("plan", "ok", "max pos (mm)", "max head (rad)", "slips", "contacts", "max CTE (mm)", "RTF", "CPU RTF", "causes"):
+    for col in (
+        "plan",
+        "ok",
+        "max pos (mm)",
+        "max head (rad)",
+        "slips",
+        "contacts",
+        "max CTE (mm)",
+        "RTF",
+        "CPU RTF",
+        "causes",
+    ):
         table.add_column(col, justify="left" if col in ("plan", "causes") else "right")
     pos, head = [], []
     for row in rows:
