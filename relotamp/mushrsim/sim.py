@@ -163,6 +163,8 @@ class MushrSim:
                     dt = cfg.step if fixed else min(cfg.step, target - self.world.t)
                     self.world.step(dt)
                     self._log()
+                    if fixed:
+                        await asyncio.sleep(0)  # a slow physics step must not starve the link
                     if self.world.t >= next_pub - 1e-9:
                         self._publish()
                         next_pub += period * max(1, math.floor((self.world.t - next_pub) / period) + 1)
