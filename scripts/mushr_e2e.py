@@ -1,8 +1,9 @@
 """End-to-end figures of the MuSHR executor on mushr-sim (docs/execution.md, issue 14).
 
-usage: .venv/bin/python scripts/mushr_e2e.py [--speedup X] [--object-feedback] TASK PLAN [TASK PLAN ...]
+usage: .venv/bin/python scripts/mushr_e2e.py [--physics kinematic|drake] [--speedup X] [--object-feedback]
+       TASK PLAN [TASK PLAN ...]
 
-Runs each plan on a fresh simulated car (kinematic physics, a child process) and prints,
+Runs each plan on a fresh simulated car (a child process) and prints,
 per plan: outcome, the largest object error to its goal (m, rad), whether every object is
 within 3 cm / 0.1 rad, the median and largest cross-track error, and the command stream's
 p99 interval, both as the executor sent it and as the car received it (simulated time).
@@ -27,6 +28,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--speedup", type=float, default=1.0)
     ap.add_argument("--object-feedback", action="store_true")
+    ap.add_argument("--physics", choices=("kinematic", "drake"), default="kinematic")
     ap.add_argument("files", nargs="+")
     args = ap.parse_args()
     pairs = list(zip(args.files[::2], args.files[1::2], strict=True))
@@ -36,7 +38,8 @@ def main() -> None:
     for task_file, plan_file in pairs:
         task, plan = load_task(task_file), load_plan(plan_file)
         t0 = time.monotonic()
-        with SimProcess(task, SimConfig(speedup=args.speedup)) as sim:
+        config = SimConfig(speedup=args.speedup, step=0.02 if args.physics == "drake" else SimConfig.step)
+        with SimProcess(task, config, physics=args.physics) as sim:
             report = MushrExecutor(url=sim.url, time_scale=args.speedup, object_feedback=args.object_feedback).run(
                 task, plan
             )
@@ -48,7 +51,7 @@ def main() -> None:
         received = np.array([c[0] for c in rec.commands])
         p99_rx = float(np.percentile(np.diff(received), 99)) if len(received) > 1 else 0.0
         print(
-            f"{task_file} | {report.outcome} ({report.reason}) | {worst[0]:.3f}, {worst[1]:.3f} | {ok} | "
+            f"{task_file} | {report.outcome} ({report.reason}{', ' + str(report.replans) + ' re-plans' if report.replans else ''}) | {worst[0]:.3f}, {worst[1]:.3f} | {ok} | "
             f"{report.cross_track_median * 100:.2f} / {report.cross_track_max * 100:.2f} | "
             f"{report.command_interval_p99 * 1000:.0f} / {p99_rx * 1000:.0f} | {time.monotonic() - t0:.0f}",
             flush=True,

@@ -81,11 +81,12 @@ def two(tmp_path_factory):
     return _planned(tmp_path_factory, TWO, "two")
 
 
-def _run(task, plan, faults=(), ros=1, car_pose=None, sim_ros=None, **options):
-    config = SimConfig(speedup=SPEEDUP, ros=sim_ros or ros)
-    with SimProcess(task, config, faults=list(faults), car_pose=car_pose) as sim:
-        report = MushrExecutor(url=sim.url, ros=ros, time_scale=SPEEDUP, **options).run(task, plan)
-        time.sleep(0.6 / SPEEDUP)  # let the simulated car run on past the mux timeout
+def _run(task, plan, faults=(), ros=1, car_pose=None, sim_ros=None, physics="kinematic", speedup=SPEEDUP, **options):
+    step = 0.02 if physics == "drake" else STEP
+    config = SimConfig(speedup=speedup, ros=sim_ros or ros, step=step)
+    with SimProcess(task, config, faults=list(faults), car_pose=car_pose, physics=physics) as sim:
+        report = MushrExecutor(url=sim.url, ros=ros, time_scale=speedup, **options).run(task, plan)
+        time.sleep(0.6 / speedup)  # let the simulated car run on past the mux timeout
     return report, sim.record
 
 
@@ -175,6 +176,15 @@ def test_plan_executed_to_the_end(one):
     stamps = np.array([c[0] for c in record.commands])
     assert np.percentile(np.diff(stamps), 99) <= 0.06  # >= 20 Hz with margin, in simulated time
     assert report.cross_track_max < 0.05
+
+
+def test_plan_executed_with_drake_physics(one):
+    """The blocks in the drake-sim plugin's plant (real time: it runs at about 2 x)."""
+    task, plan, _ = one
+    report, record = _run(task, plan, physics="drake", speedup=1.0)
+    assert report.completed, report.message
+    dist, head = goal_error(task, "a", record.final["a"])
+    assert dist < 0.03 and head < 0.1
 
 
 @pytest.mark.parametrize("mode", ["close", "silent"])
@@ -346,3 +356,15 @@ def test_room_bounds_measure_the_footprint(one):
     assert bounds.outside_by(np.array([0.08, 1.0, 0.0])) == pytest.approx(0.04)  # the rear 0.12 m behind
     with pytest.raises(Halt, match="outside the room"):
         bounds.check(np.array([3.7, 1.0, 0.0]), "stopped")  # the bumper 0.075 m past x = 4
+
+
+def test_frame_offset_between_the_pose_frame_and_the_room(one):
+    """The simulated motion capture publishes in a frame whose origin is at (1, 2, 0.5) in
+    the room: the executor finds the start only when told that offset."""
+    task, plan, _ = one
+    frame = (1.0, 2.0, 0.5)
+    with SimProcess(task, SimConfig(speedup=SPEEDUP, frame=frame)) as sim:
+        right = MushrExecutor(url=sim.url, time_scale=SPEEDUP, frame=frame, dry_run=True).run(task, plan)
+        wrong = MushrExecutor(url=sim.url, time_scale=SPEEDUP, dry_run=True).run(task, plan)
+    assert right.outcome == "dry-run", right.message
+    assert (wrong.outcome, wrong.reason) == ("refused", "start")

@@ -11,6 +11,7 @@ raises `Halt`, which the `finally` turns into the stop.
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import contextlib
 import math
 import re
@@ -71,6 +72,7 @@ class Run:
         self.record = RunRecord(config.record, config.force)
         self.period = 1.0 / config.command_rate
         self._advertised = False
+        self.topics_checked = ""
         self._interrupted = False
         self._seq = 0
 
@@ -280,7 +282,7 @@ class Run:
         s = self.car.last
         rate = self.car.rate(self.clock.now(), self.config.preflight_time)
         return (
-            f"dry run: connected to {self.config.url}; {getattr(self, 'topics_checked', '')}; poses on {self.topics.pose} "
+            f"dry run: connected to {self.config.url}; {self.topics_checked}; poses on {self.topics.pose} "
             f"at {rate:.0f} Hz; the car at {pose_text(s.pose)} matches the plan's start; nothing was sent"
         )
 
@@ -409,18 +411,27 @@ class Run:
         objects = {n: tuple(float(v) for v in tr.last.pose) for n, tr in self.objects.items()}
         self.record.write("event", t=now, what="replan", message=off, robot=robot, objects=objects)
         budget = cfg.replan_budget if cfg.replan_budget is not None else self.task.planner.budget
-        planning = asyncio.get_running_loop().run_in_executor(
-            None,
-            lambda: replan(
-                self.task,
-                robot,
-                objects,
-                method=re.sub(r"-v\d+$", "", plan.meta.method),  # the preset id names its version
-                budget=budget,
-                position_tol=cfg.object_position_tol,
-                heading_tol=cfg.object_heading_tol,
-            ),
-        )
+        done: concurrent.futures.Future = concurrent.futures.Future()
+
+        def plan_rest() -> None:
+            try:
+                done.set_result(
+                    replan(
+                        self.task,
+                        robot,
+                        objects,
+                        method=re.sub(r"-v\d+$", "", plan.meta.method),  # the preset id names its version
+                        budget=budget,
+                        position_tol=cfg.object_position_tol,
+                        heading_tol=cfg.object_heading_tol,
+                    )
+                )
+            except BaseException as exc:  # handed to the run, which stops the car
+                done.set_exception(exc)
+
+        # a daemon thread: on Ctrl-C the run stops at once instead of waiting for the planner
+        threading.Thread(target=plan_rest, name="replan", daemon=True).start()
+        planning = asyncio.wrap_future(done)
         while not planning.done():  # the car is held at rest while the planner runs
             try:
                 await asyncio.wait_for(asyncio.shield(planning), timeout=self.period / self.clock.scale)
@@ -451,7 +462,7 @@ class Run:
         self._advertised = False
 
     def _catch_sigint(self) -> Callable[[], None]:
-        """Ctrl-C sets a flag the loop checks every tick (main thread only)."""
+        """Ctrl-C (and SIGTERM) set a flag the loop checks every tick (main thread only)."""
         if threading.current_thread() is not threading.main_thread():
             return lambda: None
         loop = asyncio.get_running_loop()
@@ -459,11 +470,19 @@ class Run:
         def interrupt() -> None:
             self._interrupted = True
 
-        try:
-            loop.add_signal_handler(signal.SIGINT, interrupt)
-        except (NotImplementedError, RuntimeError, ValueError):
-            return lambda: None
-        return lambda: loop.remove_signal_handler(signal.SIGINT)
+        installed = []
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                loop.add_signal_handler(sig, interrupt)
+                installed.append(sig)
+            except (NotImplementedError, RuntimeError, ValueError):
+                pass
+
+        def restore() -> None:
+            for sig in installed:
+                loop.remove_signal_handler(sig)
+
+        return restore
 
     # -- report --------------------------------------------------------------------------------
     def _report(self, outcome: str, reason: str, message: str) -> ExecutionReport:
