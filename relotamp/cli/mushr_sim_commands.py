@@ -18,6 +18,9 @@ def mushr_sim(
     task: str = typer.Argument(..., help="task file (YAML/JSON), or FILE.txt#N: the room, car and blocks"),
     port: int = typer.Option(9090, "--port", help="websocket port on 127.0.0.1 (0: any free port)"),
     physics: str = typer.Option("kinematic", "--physics", help="kinematic (blocks carried by the bumper) or drake"),
+    contact: str = typer.Option(
+        "point", "--contact", help="drake contact model: point, hydroelastic, hydroelastic_with_fallback"
+    ),
     rate: float = typer.Option(50.0, "--rate", help="pose messages per simulated second"),
     speedup: float = typer.Option(1.0, "--speedup", help="simulated seconds per wall second (stamps are simulated)"),
     ros: int = typer.Option(1, "--ros", help="ROS version of the topic and type names: 1 or 2"),
@@ -71,7 +74,10 @@ def mushr_sim(
     if physics == "drake":
         from relotamp.mushrsim.drake_world import DrakeWorld
 
-        world = DrakeWorld(the_task, car_pose)
+        try:
+            world = DrakeWorld(the_task, car_pose, physics={"contact_model": contact})
+        except ValueError as exc:
+            raise InputError(f"--contact: {exc}") from None
     else:
         world = KinematicWorld.from_task(the_task, car_pose)
     names = {o.name for o in the_task.objects}

@@ -56,7 +56,14 @@ class DrakeWorld:
 
     fixed_step = True  # MushrSim steps it by whole `SimConfig.step`s (a multiple of the plant's)
 
-    def __init__(self, task: Any, car_pose: Any = None, lock_distance: float = 0.6, lock_period: float = 0.1):
+    def __init__(
+        self,
+        task: Any,
+        car_pose: Any = None,
+        lock_distance: float = 0.6,
+        lock_period: float = 0.1,
+        physics: dict | None = None,
+    ):
         try:
             from pydrake.systems.analysis import Simulator
             from relotamp_drake_sim.car import KinematicCar
@@ -69,7 +76,9 @@ class DrakeWorld:
             x, y, th = (float(v) for v in car_pose)
             task = task.model_copy(update={"robot": task.robot.model_copy(update={"start": Pose2(x=x, y=y, theta=th)})})
         self.task = task
-        self.params = PhysicsParams()
+        # point contact by default: hydroelastic steps stall up to 0.3 s here, beyond the
+        # executor's 0.2 s pose timeout (docs/execution.md)
+        self.params = PhysicsParams(**{"contact_model": "point", **(physics or {})})
         self._model = build_model(task, self.params)
         self._sim = Simulator(self._model.diagram)
         root = self._sim.get_mutable_context()

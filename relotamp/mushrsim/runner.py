@@ -18,7 +18,14 @@ from relotamp.mushrsim.sim import MushrSim, SimConfig, SimRecord
 
 
 def _child(
-    conn: Any, task: Any, config: SimConfig, faults: list[Timed], car_pose: Any, port: int, physics: str
+    conn: Any,
+    task: Any,
+    config: SimConfig,
+    faults: list[Timed],
+    car_pose: Any,
+    port: int,
+    physics: str,
+    contact: str | None,
 ) -> None:
     async def main() -> None:
         from relotamp.mushrsim.world import KinematicWorld
@@ -26,7 +33,7 @@ def _child(
         if physics == "drake":
             from relotamp.mushrsim.drake_world import DrakeWorld
 
-            world = DrakeWorld(task, car_pose)
+            world = DrakeWorld(task, car_pose, physics={"contact_model": contact} if contact else None)
         else:
             world = KinematicWorld.from_task(task, car_pose)
         sim = MushrSim(task, config, world=world, faults=faults)
@@ -55,10 +62,11 @@ class SimProcess:
         car_pose: Any = None,
         port: int = 0,
         physics: str = "kinematic",
+        contact: str | None = None,
     ):
         self.task, self.config = task, config or SimConfig()
         self.faults, self.car_pose, self.port = list(faults or []), car_pose, port
-        self.physics = physics
+        self.physics, self.contact = physics, contact
         self.url = ""
         self.record: SimRecord | None = None
         self._conn: Any = None
@@ -69,7 +77,7 @@ class SimProcess:
         self._conn, child = ctx.Pipe()
         self._proc = ctx.Process(
             target=_child,
-            args=(child, self.task, self.config, self.faults, self.car_pose, self.port, self.physics),
+            args=(child, self.task, self.config, self.faults, self.car_pose, self.port, self.physics, self.contact),
             daemon=True,
         )
         self._proc.start()
