@@ -76,9 +76,7 @@ class DrakeWorld:
             x, y, th = (float(v) for v in car_pose)
             task = task.model_copy(update={"robot": task.robot.model_copy(update={"start": Pose2(x=x, y=y, theta=th)})})
         self.task = task
-        # point contact by default: hydroelastic steps stall up to 0.3 s here, beyond the
-        # executor's 0.2 s pose timeout (docs/execution.md)
-        self.params = PhysicsParams(**{"contact_model": "point", **(physics or {})})
+        self.params = PhysicsParams(**(physics or {}))  # the plugin's defaults (hydroelastic)
         self._model = build_model(task, self.params)
         self._sim = Simulator(self._model.diagram)
         root = self._sim.get_mutable_context()
