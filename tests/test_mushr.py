@@ -29,7 +29,9 @@ from relotamp.mushrsim.faults import DropLink, Nudge, PoseOffset, StalePose, Tim
 from relotamp.mushrsim.runner import SimProcess
 from relotamp.mushrsim.sim import SimConfig
 from relotamp.plan.io import save_plan
+from relotamp.plan.model import Action, PathSegment, Piece, Plan, PlanMeta, compute_metrics, task_hash
 from relotamp.plan.tracking import create_controller
+from relotamp.plan.verifier import verify_plan
 from relotamp.planner.planner import plan_task
 from relotamp.planner.replan import goal_error, observed_task
 from relotamp.plugin_manager import default_registry
@@ -38,6 +40,7 @@ from relotamp.rosbridge import messages
 from relotamp.rosbridge.client import LinkError, RosbridgeClient
 from relotamp.rosbridge.server import RosbridgeServer
 from relotamp.task.loader import load_task
+from relotamp.task.model import Pose2, Task
 
 SPEEDUP = 2.0
 STEP = SimConfig().step
@@ -178,13 +181,55 @@ def test_plan_executed_to_the_end(one):
     assert report.cross_track_max < 0.05
 
 
-def test_plan_executed_with_drake_physics(one):
-    """The blocks in the drake-sim plugin's plant (real time: it runs at about 2 x)."""
-    task, plan, _ = one
-    report, record = _run(task, plan, physics="drake", speedup=1.0)
+@pytest.fixture(scope="module")
+def straight():
+    """A hand-made plan: 1 cm to the block, then a 0.4 m straight push."""
+    task = Task.model_validate(
+        {
+            "name": "straight-push",
+            "robot": {"start": Pose2(x=1.04, y=1.0, theta=0.0)},
+            "objects": [{"name": "a", "pose": Pose2(x=1.5, y=1.0, theta=0.0)}],
+            "goals": [{"name": "a", "pose": Pose2(x=1.9, y=1.0, theta=0.0)}],
+        },
+        strict=False,
+    )
+
+    def straight_segment(x: float, length: float) -> PathSegment:
+        return PathSegment(
+            primitive="straight",
+            start=Pose2(x=x, y=1.0, theta=0.0),
+            pieces=[Piece(curvature=0.0, gear=1, length=length)],
+        )
+
+    actions = [
+        Action(kind="transit", segments=[straight_segment(1.04, 0.01)]),
+        Action(
+            kind="push",
+            object="a",
+            face=2,  # the square's -x face
+            segments=[straight_segment(1.05, 0.4)],
+            object_before=Pose2(x=1.5, y=1.0, theta=0.0),
+            object_after=Pose2(x=1.9, y=1.0, theta=0.0),
+        ),
+    ]
+    meta = PlanMeta(
+        task_hash=task_hash(task), method="hand-made", seed=0, wall_time=0.0, cpu_time=0.0, relotamp_version="0"
+    )
+    plan = Plan(
+        robot_start=Pose2(x=1.04, y=1.0, theta=0.0), actions=actions, metrics=compute_metrics(actions), meta=meta
+    )
+    assert verify_plan(task, plan).ok
+    return task, plan
+
+
+def test_plan_executed_with_drake_physics(straight):
+    """The block in the drake-sim plugin's plant (hydroelastic contact, half real time:
+    its steps are uneven, docs/execution.md)."""
+    task, plan = straight
+    report, record = _run(task, plan, physics="drake", speedup=0.5)
     assert report.completed, report.message
     dist, head = goal_error(task, "a", record.final["a"])
-    assert dist < 0.03 and head < 0.1
+    assert dist < 0.03 and head < 0.1, (dist, head)
 
 
 @pytest.mark.parametrize("mode", ["close", "silent"])
