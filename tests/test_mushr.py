@@ -28,6 +28,7 @@ from relotamp.interfaces.controller import Controller, Tracker
 from relotamp.mushrsim.faults import DropLink, Nudge, PoseOffset, StalePose, Timed, parse_fault
 from relotamp.mushrsim.runner import SimProcess
 from relotamp.mushrsim.sim import SimConfig
+from relotamp.mushrsim.world import MUX_TIMEOUT
 from relotamp.plan.io import save_plan
 from relotamp.plan.model import Action, PathSegment, Piece, Plan, PlanMeta, compute_metrics, task_hash
 from relotamp.plan.tracking import create_controller
@@ -177,7 +178,9 @@ def test_plan_executed_to_the_end(one):
     dist, head = goal_error(task, "a", record.final["a"])
     assert dist < 0.03 and head < 0.1
     stamps = np.array([c[0] for c in record.commands])
-    assert np.percentile(np.diff(stamps), 99) <= 0.06  # >= 20 Hz with margin, in simulated time
+    # the stream never let the mux time out (simulated time; the p99 jitter figure of
+    # docs/execution.md is measured at real time by scripts/mushr_e2e.py)
+    assert np.diff(stamps).max() < MUX_TIMEOUT
     assert report.cross_track_max < 0.05
 
 

@@ -3,8 +3,10 @@
 Blocks move only when the bumper drives them (the `kinematic` physics of docs/execution.md):
 a block whose outline, in the car frame, reaches the bumper line (x = front) within the
 bumper's width while the car drives forward becomes attached and then moves rigidly with
-the car, in the relative pose it had when touched (a block the bumper penetrates is first
-shoved out to the bumper line); it is released when the car backs up.  Side contacts and
+the car; when its centre is within the bumper's width it is first turned so that its face
+nearest the bumper lies flush (keeping its lateral offset), as a flat pusher aligns a
+block in a quasi-static push, else it is only shoved out to the bumper line; it is
+released when the car backs up.  Side contacts and
 block-block contacts are not modelled.  The mux: the last command holds for
 `mux_timeout` seconds, after which the car is commanded to speed 0, as MuSHR's Ackermann
 mux does when its input times out.
@@ -109,10 +111,20 @@ class KinematicWorld:
                     u = (edge_y - a[1]) / (b[1] - a[1])
                     xs.append(a[0] + u * (b[0] - a[0]))
         gap = min(xs) - self.front
-        if -_SHOVE <= gap <= _CONTACT:
-            X_RO = X_RO.copy()
-            X_RO[0] -= min(gap, 0.0)
-            block.X_RO = X_RO
+        if not -_SHOVE <= gap <= _CONTACT:
+            return
+        X_RO = X_RO.copy()
+        if abs(X_RO[1]) <= half:
+            # a flat bumper turns the block until its nearest face lies flush (the steady
+            # state of a quasi-static push); the lateral offset stays (the bumper grips)
+            poly = block.polygon
+            normals = poly.face_normal_angles + X_RO[2]  # in the car frame
+            k = int(np.argmin(np.abs(np.angle(np.exp(1j * (normals - np.pi))))))
+            X_RO[2] = float(np.angle(np.exp(1j * (np.pi - poly.face_normal_angles[k]))))
+            X_RO[0] = self.front + float(poly.apothems[k])
+        else:
+            X_RO[0] -= min(gap, 0.0)  # a grazing corner: shoved out, carried as it is
+        block.X_RO = X_RO
 
     def nudge(self, name: str, dx: float, dy: float, dtheta: float = 0.0) -> None:
         """Move a block by a vector (a fault: someone kicked it); it leaves the bumper."""
