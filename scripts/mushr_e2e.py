@@ -1,6 +1,7 @@
 """End-to-end figures of the MuSHR executor on mushr-sim (docs/execution.md, issue 14).
 
-usage: .venv/bin/python scripts/mushr_e2e.py [--physics kinematic|drake] [--speedup X] [--object-feedback]
+usage: .venv/bin/python scripts/mushr_e2e.py [--physics kinematic|drake] [--speedup X] [--controller NAME]
+       [--object-feedback]
        TASK PLAN [TASK PLAN ...]
 
 Runs each plan on a fresh simulated car (a child process) and prints,
@@ -29,6 +30,7 @@ def main() -> None:
     ap.add_argument("--speedup", type=float, default=1.0)
     ap.add_argument("--object-feedback", action="store_true")
     ap.add_argument("--physics", choices=("kinematic", "drake"), default="kinematic")
+    ap.add_argument("--controller", default="pure-pursuit")
     ap.add_argument("files", nargs="+")
     args = ap.parse_args()
     pairs = list(zip(args.files[::2], args.files[1::2], strict=True))
@@ -40,9 +42,9 @@ def main() -> None:
         t0 = time.monotonic()
         config = SimConfig(speedup=args.speedup, step=0.02 if args.physics == "drake" else SimConfig.step)
         with SimProcess(task, config, physics=args.physics) as sim:
-            report = MushrExecutor(url=sim.url, time_scale=args.speedup, object_feedback=args.object_feedback).run(
-                task, plan
-            )
+            report = MushrExecutor(
+                url=sim.url, time_scale=args.speedup, object_feedback=args.object_feedback, controller=args.controller
+            ).run(task, plan)
             time.sleep(0.5 / args.speedup)
         rec = sim.record
         errors = [goal_error(task, o.name, rec.final[o.name]) for o in task.objects]
@@ -56,6 +58,8 @@ def main() -> None:
             f"{report.command_interval_p99 * 1000:.0f} / {p99_rx * 1000:.0f} | {time.monotonic() - t0:.0f}",
             flush=True,
         )
+        if not report.completed:
+            print(f"    {report.message}", flush=True)
 
 
 if __name__ == "__main__":

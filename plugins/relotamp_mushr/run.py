@@ -432,13 +432,13 @@ class Run:
         # a daemon thread: on Ctrl-C the run stops at once instead of waiting for the planner
         threading.Thread(target=plan_rest, name="replan", daemon=True).start()
         planning = asyncio.wrap_future(done)
-        while not planning.done():  # the car is held at rest while the planner runs
-            try:
-                await asyncio.wait_for(asyncio.shield(planning), timeout=self.period / self.clock.scale)
-            except TimeoutError:
-                self._check_alive()
-                await self._send(DriveCommand(0.0, self.stats.last.steering), self.clock.now())
         try:
+            while not planning.done():  # the car is held at rest while the planner runs
+                try:
+                    await asyncio.wait_for(asyncio.shield(planning), timeout=self.period / self.clock.scale)
+                except TimeoutError:
+                    self._check_alive()
+                    await self._send(DriveCommand(0.0, self.stats.last.steering), self.clock.now())
             new_task, new_plan = planning.result()
         except (ReplanError, RelotampError) as exc:
             raise Halt("stopped", "replan-failed", f"{off}; re-planning failed: {exc}") from None
