@@ -1,7 +1,7 @@
 """End-to-end figures of the MuSHR executor on mushr-sim (docs/execution.md, issue 14).
 
 usage: .venv/bin/python scripts/mushr_e2e.py [--physics kinematic|drake] [--speedup X] [--controller NAME]
-       [--object-feedback]
+       [--object-feedback] [--fault SPEC]...
        TASK PLAN [TASK PLAN ...]
 
 Runs each plan on a fresh simulated car (a child process) and prints,
@@ -18,6 +18,7 @@ import time
 import numpy as np
 from relotamp_mushr.executor import MushrExecutor
 
+from relotamp.mushrsim.faults import parse_fault
 from relotamp.mushrsim.runner import SimProcess
 from relotamp.mushrsim.sim import SimConfig
 from relotamp.plan.io import load_plan
@@ -31,6 +32,7 @@ def main() -> None:
     ap.add_argument("--object-feedback", action="store_true")
     ap.add_argument("--physics", choices=("kinematic", "drake"), default="kinematic")
     ap.add_argument("--controller", default="pure-pursuit")
+    ap.add_argument("--fault", action="append", default=[], help="mushr-sim fault, e.g. nudge:b2:0.1,0@+20")
     ap.add_argument("files", nargs="+")
     args = ap.parse_args()
     pairs = list(zip(args.files[::2], args.files[1::2], strict=True))
@@ -41,7 +43,8 @@ def main() -> None:
         task, plan = load_task(task_file), load_plan(plan_file)
         t0 = time.monotonic()
         config = SimConfig(speedup=args.speedup, step=0.02 if args.physics == "drake" else SimConfig.step)
-        with SimProcess(task, config, physics=args.physics) as sim:
+        faults = [parse_fault(f) for f in args.fault]
+        with SimProcess(task, config, faults=faults, physics=args.physics) as sim:
             report = MushrExecutor(
                 url=sim.url, time_scale=args.speedup, object_feedback=args.object_feedback, controller=args.controller
             ).run(task, plan)
