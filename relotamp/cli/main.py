@@ -11,11 +11,14 @@ from relotamp.cli import (
     bench_commands,
     bench_suite_commands,
     claims_commands,
+    execute_commands,
+    mushr_sim_commands,
     plan_commands,
     plan_file_commands,
     plugin_commands,
     report_commands,
     scenario_commands,
+    simulate_commands,
     task_commands,
     view_commands,
 )
@@ -64,6 +67,8 @@ app.command("plan")(plan_commands.plan)
 app.command("methods")(plan_commands.methods)
 app.command("verify")(plan_file_commands.verify)
 app.command("export")(plan_file_commands.export)
+app.command("simulate")(simulate_commands.simulate)
+app.command("bench-sim")(simulate_commands.bench_sim)
 app.command("view")(view_commands.view)
 app.command("draw")(view_commands.draw)
 app.command("bench")(bench_suite_commands.bench)
@@ -73,3 +78,5 @@ app.command("bench-graph")(bench_commands.bench_graph)
 app.command("report")(report_commands.report)
 app.add_typer(scenario_commands.app, name="scenarios")
 app.command("bench-claims")(claims_commands.bench_claims)
+app.command("execute")(execute_commands.execute)
+app.command("mushr-sim")(mushr_sim_commands.mushr_sim)
