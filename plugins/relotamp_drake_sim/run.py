@@ -65,6 +65,9 @@ class RunParams:
                 raise ValueError(f"{name} must be a non-negative number, got {v}")
 
 
+APPROACH = 0.05  # m of travel next to a push in which the car may touch its object
+
+
 @dataclass
 class _OpenContact:
     """A contact being tracked while it lasts (frozen into a `ContactRecord` at the end)."""
@@ -78,6 +81,45 @@ class _OpenContact:
 
     def record(self) -> ContactRecord:
         return ContactRecord(self.a, self.b, self.start, self.end, self.action, self.max_force)
+
+
+@dataclass(frozen=True)
+class PushEnd:
+    """Where a push left its object and the car, against the plan: the object's distance
+    (m) and heading difference (rad, modulo symmetry) from the action's `object_after`, and
+    the car's from the action's last path pose, when the car moved on (simulated s);
+    `start_offset` tells an object that was off the bumper's centre from the start (an
+    approach or an earlier disturbance) from one that slipped during the push."""
+
+    action: int
+    object: str
+    time: float
+    object_error: float
+    object_heading_error: float
+    car_error: float
+    car_heading_error: float
+    start_offset: float = math.nan  # the object's distance from its nominal place on the bumper when the push began
+
+
+def _push_end(
+    model: SimModel, pc: Any, car_pose: np.ndarray, traj: Any, actions: list, ai: int, t: float, start: dict[int, float]
+) -> PushEnd:
+    action = actions[ai]
+    name = action.object
+    X = _block_pose(model, pc, name)
+    rows = np.flatnonzero(traj.action == ai)
+    end = traj.pose[rows[-1]] if len(rows) else car_pose
+    after = action.object_after.as_tuple() if action.object_after is not None else X
+    return PushEnd(
+        action=ai,
+        object=name,
+        time=t,
+        object_error=float(math.hypot(X[0] - after[0], X[1] - after[1])),
+        object_heading_error=float(angle_distance(X[2], after[2], math.pi / 2)),
+        car_error=float(math.hypot(car_pose[0] - end[0], car_pose[1] - end[1])),
+        car_heading_error=float(abs(wrap_angle(car_pose[2] - end[2]))),
+        start_offset=start.get(ai, math.nan),
+    )
 
 
 @dataclass
@@ -100,6 +142,7 @@ class RunResult:
     plan_duration: float
     n_steps: int
     car_final_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    pushes: list[PushEnd] = field(default_factory=list)
     params: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -306,15 +349,28 @@ def simulate_plan(
                 )
             )
 
+    # travel span of each action, for the approach and departure allowances
+    spans = []
+    for i in range(len(actions)):
+        rows = np.flatnonzero(traj.action == i)
+        spans.append((float(traj.s[rows[0]]), float(traj.s[rows[-1]])) if len(rows) else (math.nan, math.nan))
+
     def allowed(a: str, b: str) -> bool:
-        """Foreseen: a block on the floor; the car on the object it pushes, approaches or leaves."""
+        """Foreseen: a block on the floor; the car on the object it pushes, on the object of
+        the next push in the last `APPROACH` m of the action before it, and on the object of
+        the last push in the first `APPROACH` m after it."""
         if FLOOR in (a, b):
             return True
-        if CAR in (a, b):
-            other = b if a == CAR else a
-            near = {pushed[i] for i in (cur_action - 1, cur_action, cur_action + 1) if 0 <= i < len(pushed)}
-            return other in near
-        return False
+        if CAR not in (a, b) or not 0 <= cur_action < len(actions):
+            return False
+        other = b if a == CAR else a
+        if pushed[cur_action] == other:
+            return True
+        s_now = float(where.progress.s)
+        lo, hi = spans[cur_action]
+        if cur_action + 1 < len(actions) and pushed[cur_action + 1] == other and s_now >= hi - APPROACH:
+            return True
+        return cur_action >= 1 and pushed[cur_action - 1] == other and s_now <= lo + APPROACH
 
     simulator.Initialize()
     if model.visualizer is not None:
@@ -324,10 +380,16 @@ def simulate_plan(
     t_limit = params.timeout_factor * traj.duration + 10.0
     cur_action = -1
     slip_ref: dict[str, np.ndarray] = {}
+    start_offset: dict[int, float] = {}  # push action -> its object's offset from the bumper's nominal place at the start (m)
+    from relotamp.geometry.footprint import RobotFootprint
+
+    footprint = RobotFootprint(rear=task.robot.rear, front=task.robot.front, width=task.robot.width)
+    polygons = {o.name: o.shape.polygon() for o in task.objects}
     max_slip = {n: (0.0, 0.0) for n in names}
     slips: list[SlipRecord] = []
     slipped: set[tuple[str, int]] = set()
     max_ct = 0.0
+    push_log: list[PushEnd] = []
     last_report = -1.0
     n_steps = 0
     wall0 = time.perf_counter()
@@ -339,6 +401,8 @@ def simulate_plan(
         ai = int(traj.action[row]) if len(traj) else -1
         pushing = str(traj.pushing[row]) if len(traj) else ""
         if ai != cur_action:
+            if 0 <= cur_action < len(actions) and pushed[cur_action]:
+                push_log.append(_push_end(model, pc, car.pose(), traj, actions, cur_action, t, start_offset))
             cur_action = ai
             set_locks(ai)
         command = tracker.command(t, state)
@@ -349,6 +413,9 @@ def simulate_plan(
                 del slip_ref[n]
         if pushing:
             X_RO = _in_car_frame(car.pose(), _block_pose(model, pc, pushing))
+            if pushing not in slip_ref and ai >= 0:
+                nominal = footprint.object_offset_in_robot(polygons[pushing], actions[ai].face)
+                start_offset[ai] = float(np.hypot(*(X_RO[:2] - nominal[:2])))
             ref = slip_ref.setdefault(pushing, X_RO)
             d = float(np.hypot(*(X_RO[:2] - ref[:2])))
             a = float(abs(wrap_angle(X_RO[2] - ref[2])))
@@ -368,6 +435,8 @@ def simulate_plan(
         if progress is not None and t - last_report >= 1.0:
             last_report = t
             progress(t, traj.duration)
+    if 0 <= cur_action < len(actions) and pushed[cur_action]:
+        push_log.append(_push_end(model, pc, car.pose(), traj, actions, cur_action, t, start_offset))
     # let the blocks come to rest with the car stopped, then measure
     car.stop()
     set_locks(-1)
@@ -416,6 +485,7 @@ def simulate_plan(
         plan_duration=traj.duration,
         n_steps=n_steps,
         car_final_pose=tuple(float(v) for v in car.pose()),
+        pushes=push_log,
         params={"time_step": physics.time_step, "contact_model": physics.contact_model},
     )
 

@@ -171,6 +171,7 @@ class RunTracker(Tracker):
         self.stop_speed = float(stop_speed)
         self._finished = False
         self._last_t: float | None = None
+        self._period = 0.0  # the time between the last two commands (s)
         self._last = DriveCommand(0.0, 0.0)
 
     @property
@@ -191,11 +192,16 @@ class RunTracker(Tracker):
         prog.update(pose[:2])
         if prog.done or prog.remaining(pose) <= self.end_tolerance:
             return 0.0, True
-        speed = max(self.creep_speed, float(prog.speed_at(prog.s)))
+        # The profile one control period ahead: a command holds for a period, so the
+        # profile's speed at the car's own progress would start every braking one period
+        # late and overshoot each stop by about v * period (5.9 mm at 0.295 m/s and 50 Hz).
+        ahead = prog.s + abs(state.speed) * self._period
+        speed = max(self.creep_speed, float(prog.speed_at(ahead)))
         return prog.gear * min(speed, self.limits.max_speed), False
 
     def command(self, t: float, state: CarState) -> DriveCommand:
         dt = 0.0 if self._last_t is None else max(0.0, float(t) - self._last_t)
+        self._period = dt
         self._last_t = float(t)
         pose = np.array([state.x, state.y, state.theta], dtype=float)
         steering = self._last.steering
