@@ -103,21 +103,26 @@ def test_partner_friction_combines_to_the_pair_coefficient():
 
 
 @pytest.mark.parametrize(
-    "curvature, pos_tol, head_tol",
-    [(0.0, 0.008, 0.005), (1 / 1.43, 0.015, 0.03)],
-    ids=["straight", "arc-rho-push"],
+    "controller, curvature, pos_tol, head_tol",
+    [
+        ("pure-pursuit", 0.0, 0.002, 0.002),
+        ("sampling-mpc", 1 / 1.43, 0.003, 0.01),
+        # pure pursuit ends an arc about 0.02 rad behind in heading, 9 mm at the block
+        ("pure-pursuit", 1 / 1.43, 0.015, 0.03),
+    ],
+    ids=["straight", "arc-rho-push-mpc", "arc-rho-push-pursuit"],
 )
-def test_push_ends_where_the_plan_puts_the_block(curvature, pos_tol, head_tol):
+def test_push_ends_where_the_plan_puts_the_block(controller, curvature, pos_tol, head_tol):
     task, plan = push_scene(curvature)
     assert verify_plan(task, plan).ok
-    report = simulator().simulate(task, plan)
+    report = simulator(controller=controller).simulate(task, plan)
     assert report.success, report.message
     assert report.tracking_finished
     assert not report.slips and not report.contacts
-    # the block stays on the bumper to within 2 mm: the physics moved it as the plan does
-    assert rigid_carry_error(task, report) < 0.002
+    # the block stays on the bumper to within 1.5 mm: the physics moved it as the plan does
+    assert rigid_carry_error(task, report) < 0.0015
     assert report.max_slip["A"][0] < 0.003
-    # the end error is the car's own (the tracker stops a few mm short, and lags on arcs)
+    # the rest of the end error is the car's own tracking
     assert report.position_errors["A"] < pos_tol
     assert report.heading_errors["A"] < head_tol
 

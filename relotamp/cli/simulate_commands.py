@@ -109,8 +109,9 @@ def run_one(sim: Any, task: Any, plan: Any, label: str, html: Path | None = None
 
         def progress(t: float, total: float) -> None:
             if state["task"] is None:
-                state["task"] = bar.add_task(f"simulating {label} (s)", total=max(1, math.ceil(total)))
-            now = int(t)
+                state["total"] = max(1, math.ceil(total))
+                state["task"] = bar.add_task(f"simulating {label} (s)", total=state["total"])
+            now = min(int(t), state["total"])  # a lagging car runs past the plan's duration
             if now > state["done"]:
                 bar.update(state["task"], advance=now - state["done"])
                 state["done"] = now
