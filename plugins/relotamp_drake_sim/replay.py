@@ -44,7 +44,19 @@ def draw_ghost(meshcat: Any, task: Task, plan: Plan) -> None:
     draw_scene(meshcat, build_scene(task, plan, graph=False), labels=True, graph_visible=False)
     for leaf in _DUPLICATES:
         meshcat.Delete(f"{ROOT}/{leaf}")
-    meshcat.SetProperty("/drake/proximity", "visible", False)
+
+
+def set_camera(meshcat: Any, task: Task) -> None:
+    """The viewer's 3-D camera: from beyond the south wall, looking at the room's centre
+    (set after the run: the visualiser's first publish resets the scene's camera)."""
+    import numpy as np
+
+    x1, y1 = task.workspace.width, task.workspace.height
+    cx, cy = 0.5 * x1, 0.5 * y1
+    meshcat.ResetRenderMode()
+    meshcat.SetProperty("/Grid", "visible", False)
+    meshcat.SetProperty("/Axes", "visible", False)
+    meshcat.SetCameraPose(np.array([cx, -0.12 * y1, 0.8 * y1]), np.array([cx, cy - 0.02 * y1, 0.0]))
 
 
 def write_page(meshcat: Any, path: Path, title: str, overwrite: bool) -> Path:

@@ -380,7 +380,9 @@ def simulate_plan(
     t_limit = params.timeout_factor * traj.duration + 10.0
     cur_action = -1
     slip_ref: dict[str, np.ndarray] = {}
-    start_offset: dict[int, float] = {}  # push action -> its object's offset from the bumper's nominal place at the start (m)
+    start_offset: dict[
+        int, float
+    ] = {}  # push action -> its object's offset from the bumper's nominal place at the start (m)
     from relotamp.geometry.footprint import RobotFootprint
 
     footprint = RobotFootprint(rear=task.robot.rear, front=task.robot.front, width=task.robot.width)

@@ -87,7 +87,8 @@ class DrakeSimulator(Simulator):
         except ValueError as exc:  # e.g. a plan whose path cannot be sampled or timed
             raise InputError(f"cannot simulate the plan: {exc}") from None
         if html is not None:
-            from relotamp_drake_sim.replay import write_page
+            from relotamp_drake_sim.replay import set_camera, write_page
 
+            set_camera(meshcat, task)
             write_page(meshcat, Path(html), f"relotamp simulate · {task.name or 'task'}", overwrite)
         return make_report(result, self.params, self.physics, self.controller_name)
