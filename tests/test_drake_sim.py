@@ -227,3 +227,19 @@ def test_heading_error_is_modulo_symmetry():
     task, _ = push_scene(0.0)
     goal = task.goal("A").pose.theta
     assert heading_error(task, "A", goal + math.pi / 2 + 0.01) == pytest.approx(0.01, abs=1e-9)
+
+
+def test_bench_sim_table_and_json_lines(tmp_path):
+    good_task, good_plan = _files(tmp_path / "good")
+    bad_task, bad_plan = _files(tmp_path / "bad", curvature=1 / 1.43, friction=0.05)
+    lines = tmp_path / "runs.jsonl"
+    args = ("bench-sim", good_plan, bad_plan, "--task", good_task, "--task", bad_task, "--out", lines)
+    r = run_cli(*args)
+    assert r.exit_code == 1, r.stdout + r.stderr  # one plan failed
+    assert "1/2 plans (50 %)" in r.stdout and "slip" in r.stdout
+    rows = [json.loads(x) for x in lines.read_text().splitlines()]
+    assert [row["success"] for row in rows] == [True, False]
+    assert rows[1]["failure_causes"] == ["slip"] and rows[1]["slips"][0]["object"] == "A"
+    assert run_cli(*args).exit_code == 2  # the JSONL exists: --force needed
+    r = run_cli("bench-sim", good_plan, "--task", good_task, "--task", bad_task)
+    assert r.exit_code == 2 and "once per plan" in r.stderr

@@ -273,16 +273,20 @@ def bench_sim(
     if len(task) > 1 and len(task) != len(files):
         raise InputError(f"--task given {len(task)} times for {len(files)} plans; give it once or once per plan")
     rows: list[dict[str, Any]] = []
-    lines: list[str] = []
+    if out_path is not None:  # one line per plan as it finishes, so a long run keeps what it did
+        write_new_file(out_path, "", force)
+    # every input checked before the first (long) simulation
+    checked = []
     for i, path in enumerate(files):
         source = _task_for(path, task, i)
-        the_task, the_plan = load_checked(source, path)
+        checked.append((path, source, *load_checked(source, path)))
+    for i, (path, source, the_task, the_plan) in enumerate(checked):
         report = run_one(sim, the_task, the_plan, f"{path.name} ({i + 1}/{len(files)})")
         row = {"plan": str(path), "task": source, "n_objects": len(report.final_poses), **report.to_dict()}
         rows.append(row)
-        lines.append(json.dumps(row))
-    if out_path is not None:
-        write_new_file(out_path, "\n".join(lines) + "\n", force)
+        if out_path is not None:
+            with out_path.open("a", encoding="utf-8") as fh:
+                fh.write(json.dumps(row) + "\n")
 
     table = Table(title=f"bench-sim: {len(rows)} plans, {simulator} / {controller}", title_justify="left")
     for col in (
