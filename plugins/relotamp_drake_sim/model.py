@@ -111,6 +111,7 @@ class SimModel:
     owner: dict[Any, str] = field(default_factory=dict)  # GeometryId -> floor | wall | car | object
     base_geometry: dict[str, Any] = field(default_factory=dict)  # object -> its base slab's GeometryId
     floor_geometry: Any = None
+    symmetry_period: dict[str, float] = field(default_factory=dict)  # object -> rad
     meshcat: Any = None
     visualizer: Any = None
 
@@ -289,6 +290,7 @@ def build_model(task: Task, params: PhysicsParams, *, meshcat: Any = None) -> Si
         owner=owner,
         base_geometry=dict(zip([o.name for o in task.objects], base_ids, strict=True)),
         floor_geometry=floor_id,
+        symmetry_period={o.name: o.shape.polygon().symmetry_period for o in task.objects},
         meshcat=meshcat,
         visualizer=visualizer,
     )

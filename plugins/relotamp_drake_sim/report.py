@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import asdict
+
 from relotamp.interfaces.simulator import SimulationReport
 from relotamp_drake_sim.model import PhysicsParams
 from relotamp_drake_sim.run import RunParams, RunResult
@@ -42,6 +44,7 @@ def make_report(result: RunResult, params: RunParams, physics: PhysicsParams, co
             "lock_far": params.lock_far,
             "steps": result.n_steps,
             "car_final_pose": list(result.car_final_pose),
+            "pushes": [asdict(p) for p in result.pushes],
         },
         within_tolerance=dict(result.within_tolerance),
         position_tol=params.position_tol,

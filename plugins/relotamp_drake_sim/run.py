@@ -106,6 +106,7 @@ def _push_end(
 ) -> PushEnd:
     action = actions[ai]
     name = action.object
+    period = model.symmetry_period[name]
     X = _block_pose(model, pc, name)
     rows = np.flatnonzero(traj.action == ai)
     end = traj.pose[rows[-1]] if len(rows) else car_pose
@@ -115,7 +116,7 @@ def _push_end(
         object=name,
         time=t,
         object_error=float(math.hypot(X[0] - after[0], X[1] - after[1])),
-        object_heading_error=float(angle_distance(X[2], after[2], math.pi / 2)),
+        object_heading_error=float(angle_distance(X[2], after[2], period)),
         car_error=float(math.hypot(car_pose[0] - end[0], car_pose[1] - end[1])),
         car_heading_error=float(abs(wrap_angle(car_pose[2] - end[2]))),
         start_offset=start.get(ai, math.nan),
@@ -380,9 +381,8 @@ def simulate_plan(
     t_limit = params.timeout_factor * traj.duration + 10.0
     cur_action = -1
     slip_ref: dict[str, np.ndarray] = {}
-    start_offset: dict[
-        int, float
-    ] = {}  # push action -> its object's offset from the bumper's nominal place at the start (m)
+    # push action -> its object's distance from its nominal place on the bumper at the start (m)
+    start_offset: dict[int, float] = {}
     from relotamp.geometry.footprint import RobotFootprint
 
     footprint = RobotFootprint(rear=task.robot.rear, front=task.robot.front, width=task.robot.width)
