@@ -84,8 +84,9 @@ class SimulationReport:
 
     def failure_causes(self) -> list[str]:
         """Why objects missed their goals, as far as the run tells: 'slip', 'contact',
-        'tipped', 'tracking' (the car did not reach the end of the plan), or 'drift'
-        when none of those was seen.  Empty for a success."""
+        'tipped', 'unfinished' (the car did not reach the end of the plan), or
+        'tracking' when none of those was seen (the car's own tracking errors, carried
+        from push to push, put the objects off).  Empty for a success."""
         if self.success:
             return []
         causes = []
@@ -96,8 +97,8 @@ class SimulationReport:
         if self.tipped:
             causes.append("tipped")
         if not self.tracking_finished:
-            causes.append("tracking")
-        return causes or ["drift"]
+            causes.append("unfinished")
+        return causes or ["tracking"]
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (tuples become lists; derived figures included)."""
