@@ -243,3 +243,29 @@ def test_bench_sim_table_and_json_lines(tmp_path):
     assert run_cli(*args).exit_code == 2  # the JSONL exists: --force needed
     r = run_cli("bench-sim", good_plan, "--task", good_task, "--task", bad_task)
     assert r.exit_code == 2 and "once per plan" in r.stderr
+
+
+def test_a_convex_polygon_block_rests_on_the_floor():
+    """A non-square shape becomes an extruded `Convex` with its own mass and inertia."""
+    from pydrake.systems.analysis import Simulator
+
+    from relotamp_drake_sim.model import PhysicsParams, build_model
+
+    r = 0.09
+    hexagon = [[r * math.cos(k * math.pi / 3), r * math.sin(k * math.pi / 3)] for k in range(6)]
+    task = task_from_document(
+        {
+            "version": 1,
+            "objects": [{"name": "H", "shape": {"vertices": hexagon}, "mass": 0.6, "pose": [2.0, 2.0, 0.3]}],
+            "goals": [{"name": "H", "pose": [2.0, 2.0, 0.3]}],
+        },
+        source="<test>",
+    )
+    model = build_model(task, PhysicsParams())
+    sim = Simulator(model.diagram)
+    sim.AdvanceTo(1.0)
+    pc = model.plant.GetMyContextFromRoot(sim.get_context())
+    X = model.plant.GetFreeBodyPose(pc, model.blocks["H"])
+    assert X.translation() == pytest.approx([2.0, 2.0, 0.0], abs=1e-4)
+    assert X.rotation().ToRollPitchYaw().yaw_angle() == pytest.approx(0.3, abs=1e-4)
+    assert model.blocks["H"].default_mass() == pytest.approx(0.6)
