@@ -248,7 +248,6 @@ def test_bench_sim_table_and_json_lines(tmp_path):
 def test_a_convex_polygon_block_rests_on_the_floor():
     """A non-square shape becomes an extruded `Convex` with its own mass and inertia."""
     from pydrake.systems.analysis import Simulator
-
     from relotamp_drake_sim.model import PhysicsParams, build_model
 
     r = 0.09
