@@ -104,7 +104,8 @@ def test_plan_cli_writes_a_verified_plan_and_trajectory(tmp_path):
     assert result.exit_code == 0, result.output
     assert "total pushing length" in result.output and "prerelocations" in result.output
     assert json.loads(out.read_text())["meta"]["method"] == "relopush-b-v1"
-    assert traj.read_text().splitlines()[0] == "s,x,y,theta,gear,pushing"
+    # the six original columns first, then the timed ones (with the task's robot limits)
+    assert traj.read_text().splitlines()[0] == "s,x,y,theta,gear,pushing,t,v,steering"
     assert run_cli("verify", task, out).exit_code == 0
 
 
