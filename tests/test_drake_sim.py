@@ -20,7 +20,6 @@ from cli_helpers import run_cli  # noqa: E402
 from relotamp.geometry import ConvexPolygon  # noqa: E402
 from relotamp.geometry.footprint import RobotFootprint  # noqa: E402
 from relotamp.geometry.se2 import compose, wrap_angle  # noqa: E402
-from relotamp.interfaces.segments import integrate_pieces  # noqa: E402
 from relotamp.plan.io import plan_json  # noqa: E402
 from relotamp.plan.model import Action, PathSegment, Piece, Plan, PlanMeta, compute_metrics, task_hash  # noqa: E402
 from relotamp.plan.verifier import verify_plan  # noqa: E402
@@ -28,6 +27,16 @@ from relotamp.task.loader import task_from_document  # noqa: E402
 from relotamp.task.model import Pose2  # noqa: E402
 
 START = (1.0, 2.0, 0.0)
+
+
+def arc_end(X: np.ndarray, k: float, s: float) -> np.ndarray:
+    """The pose after `s` m forward on curvature `k` from `X` (closed form, the oracle)."""
+    x, y, th = X
+    if abs(k) < 1e-12:
+        return np.array([x + s * math.cos(th), y + s * math.sin(th), th])
+    return np.array(
+        [x + (math.sin(th + k * s) - math.sin(th)) / k, y - (math.cos(th + k * s) - math.cos(th)) / k, th + k * s]
+    )
 
 
 def push_scene(curvature=0.0, length=1.0, friction=0.73, robot=None, others=()):
@@ -39,7 +48,7 @@ def push_scene(curvature=0.0, length=1.0, friction=0.73, robot=None, others=()):
     X_WR = np.array(START)
     X_WO = compose(X_WR, fp.object_offset_in_robot(poly, 0))
     face = next(k for k in range(4) if np.allclose(fp.pushing_pose(X_WO, poly, k), X_WR, atol=1e-9))
-    end = integrate_pieces(X_WR[None], np.array([curvature]), np.array([length]))[-1]
+    end = arc_end(X_WR, curvature, length)
     X_goal = compose(end, fp.object_offset_in_robot(poly, 0))
     X_goal[2] = wrap_angle(X_goal[2])
     objects = [{"name": "A", "pose": [float(v) for v in X_WO], "friction": friction}]
