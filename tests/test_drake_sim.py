@@ -171,6 +171,7 @@ def test_grazing_another_block_is_reported():
     contact = next(c for c in report.contacts if set(c.parties) == {"car", "B"})
     # the front corner reaches B's near edge after 5 cm of travel (about 0.4 s at 0.73 m/s^2)
     assert contact.action == 0 and 0.3 < contact.start < 1.0 and contact.max_force > 0.01
+    assert contact.planned_clearance == 0.0  # the plan's own footprint overlaps B
     assert not report.success  # B was shoved off its goal
 
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -477,7 +477,7 @@ def simulate_plan(
         within_tolerance=ok,
         max_slip=max_slip,
         slips=slips,
-        contacts=[e.record() for e in contacts.events],
+        contacts=[_with_clearance(e.record(), task, plan, traj) for e in contacts.events],
         tipped=tipped,
         max_cross_track=max_ct,
         finished=finished,
@@ -490,6 +490,40 @@ def simulate_plan(
         pushes=push_log,
         params={"time_step": physics.time_step, "contact_model": physics.contact_model},
     )
+
+
+def planned_clearance(task: Task, plan: Plan, traj: TimedTrajectory, action: int, name: str) -> float:
+    """The smallest distance (m) between the car's planned footprint in `action` and
+    object `name` at its planned pose then (0 if they overlap), leaving out the travel in
+    which touching it is foreseen (the first and last `APPROACH` m next to its pushes)."""
+    from relotamp.geometry.collision import polygon_distance_paired
+    from relotamp.geometry.footprint import RobotFootprint
+
+    rows = np.flatnonzero(traj.action == action)
+    if not len(rows) or name not in {o.name for o in task.objects}:
+        return math.nan
+    s = traj.s[rows]
+    keep = np.ones(len(rows), dtype=bool)
+    acts = plan.actions
+    if action >= 1 and acts[action - 1].object == name and acts[action - 1].kind in PUSH_KINDS:
+        keep &= s > s[0] + APPROACH
+    if action + 1 < len(acts) and acts[action + 1].object == name and acts[action + 1].kind in PUSH_KINDS:
+        keep &= s < s[-1] - APPROACH
+    if not keep.any():
+        return math.nan
+    r = task.robot
+    fp = RobotFootprint(rear=r.rear, front=r.front, width=r.width).polygon
+    obj = task.object(name).shape.polygon().at(_planned_states(task, plan, traj)[action][name])
+    A = np.stack([fp.at(X) for X in traj.pose[rows[keep]]])
+    B = np.repeat(obj[None], len(A), axis=0)
+    return float(np.min(polygon_distance_paired(A, B)))
+
+
+def _with_clearance(record: ContactRecord, task: Task, plan: Plan, traj: TimedTrajectory) -> ContactRecord:
+    if CAR not in record.parties or not 0 <= record.action < len(plan.actions):
+        return record
+    other = record.b if record.a == CAR else record.a
+    return replace(record, planned_clearance=planned_clearance(task, plan, traj, record.action, other))
 
 
 def _floating_joint(model: SimModel, name: str) -> Any:

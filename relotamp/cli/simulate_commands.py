@@ -150,8 +150,10 @@ def print_report(report: Any, label: str) -> None:
             highlight=False,
         )
     for c in report.contacts:
+        room = "" if not math.isfinite(c.planned_clearance) else f"; the plan's clearance {_mm(c.planned_clearance)} mm"
         out.print(
-            f"contact: {c.a} - {c.b} from t = {c.start:.2f} to {c.end:.2f} s (action {c.action}, peak {c.max_force:.2f} N)",
+            f"contact: {c.a} - {c.b} from t = {c.start:.2f} to {c.end:.2f} s "
+            f"(action {c.action}, peak {c.max_force:.2f} N{room})",
             highlight=False,
         )
     if report.tipped:

@@ -16,7 +16,10 @@ if TYPE_CHECKING:
 class ContactRecord:
     """A contact the plan did not foresee: the two parties (object names, `car`, `wall`),
     when it began and was last seen (simulated s), the plan action it began in, and its
-    peak normal force (N)."""
+    peak normal force (N).  `planned_clearance` (m), for the car and an object, is how
+    close the plan itself brings the car's footprint to that object's planned pose in
+    that action (NaN when not computed): near zero, the plan left no room for tracking
+    errors."""
 
     a: str
     b: str
@@ -24,6 +27,7 @@ class ContactRecord:
     end: float
     action: int
     max_force: float
+    planned_clearance: float = math.nan
 
     @property
     def parties(self) -> tuple[str, str]:
