@@ -145,149 +145,176 @@ def _prism_shape(spec, z0: float, z1: float):
     return Convex(mesh), RigidTransform()
 
 
+class _Builder:
+    """The plant being built: contact properties, the owner of every collision geometry."""
+
+    def __init__(self, task: Task, params: PhysicsParams):
+        from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+        from pydrake.systems.framework import DiagramBuilder
+
+        self.task, self.params = task, params
+        self.builder = DiagramBuilder()
+        config = MultibodyPlantConfig(
+            time_step=params.time_step,
+            contact_model=params.contact_model,
+            discrete_contact_approximation=params.contact_approximation,
+            sap_near_rigid_threshold=params.near_rigid_threshold,
+        )
+        self.plant, self.scene_graph = AddMultibodyPlant(config, self.builder)
+        self.owner: dict[Any, str] = {}
+        # One reference coefficient for the car's and the walls' geometry, the floor's own;
+        # the blocks' coefficients are solved for so that each pair combines to the task's.
+        self.mu_car = max([1.0, *(float(o.friction) for o in task.objects)])
+        self.mu_floor = max(1.0, float(params.floor_friction))
+
+    def props(self, friction: float, compliant: bool, size: float = 0.05) -> Any:
+        """Proximity properties: Coulomb friction, dissipation, hydroelastic rigid or compliant."""
+        from pydrake.geometry import (
+            AddCompliantHydroelasticProperties,
+            AddContactMaterial,
+            AddRigidHydroelasticProperties,
+            ProximityProperties,
+        )
+        from pydrake.multibody.plant import CoulombFriction
+
+        p = ProximityProperties()
+        AddContactMaterial(
+            dissipation=self.params.dissipation, friction=CoulombFriction(friction, friction), properties=p
+        )
+        if self.params.contact_model != "point":
+            if compliant:
+                AddCompliantHydroelasticProperties(
+                    resolution_hint=size, hydroelastic_modulus=self.params.hydroelastic_modulus, properties=p
+                )
+            else:
+                AddRigidHydroelasticProperties(resolution_hint=size, properties=p)
+        return p
+
+    def collide(self, body: Any, X: Any, shape: Any, name: str, props: Any, owner: str, rgba: list[float]) -> Any:
+        gid = self.plant.RegisterCollisionGeometry(body, X, shape, name, props)
+        self.plant.RegisterVisualGeometry(body, X, shape, name + "_visual", np.array(rgba))
+        self.owner[gid] = owner
+        return gid
+
+    def add_room(self) -> Any:
+        """Floor and walls on one body welded to the world (drake#24773); the floor's id."""
+        from pydrake.geometry import Box
+        from pydrake.math import RigidTransform
+        from pydrake.multibody.tree import SpatialInertia, UnitInertia
+
+        plant = self.plant
+        W, H = self.task.workspace.width, self.task.workspace.height
+        room = plant.AddRigidBody(ROOM, SpatialInertia(1.0, np.zeros(3), UnitInertia(1.0, 1.0, 1.0)))
+        plant.WeldFrames(plant.world_frame(), room.body_frame(), RigidTransform())
+        margin, thick, wall_h = 0.3, 0.2, 0.3
+        floor = Box(W + 2 * margin, H + 2 * margin, 0.1)
+        floor_id = self.collide(
+            room,
+            RigidTransform([W / 2, H / 2, -0.05]),
+            floor,
+            "floor",
+            self.props(self.mu_floor, False),
+            FLOOR,
+            [0.92, 0.92, 0.9, 1.0],
+        )
+        walls = {
+            "wall_south": (Box(W + 2 * thick, thick, wall_h), [W / 2, -thick / 2, wall_h / 2]),
+            "wall_north": (Box(W + 2 * thick, thick, wall_h), [W / 2, H + thick / 2, wall_h / 2]),
+            "wall_west": (Box(thick, H, wall_h), [-thick / 2, H / 2, wall_h / 2]),
+            "wall_east": (Box(thick, H, wall_h), [W + thick / 2, H / 2, wall_h / 2]),
+        }
+        for name, (shape, p) in walls.items():
+            self.collide(
+                room, RigidTransform(p), shape, name, self.props(self.mu_car, False), WALL, [0.45, 0.45, 0.5, 1.0]
+            )
+        return floor_id
+
+    def add_block(self, spec: Any) -> tuple[Any, Any, Any]:
+        """A free prism with the object's mass; (body, side geometry id, base geometry id)."""
+        from pydrake.multibody.tree import CalcSpatialInertia
+
+        h = self.params.block_height
+        side_shape, X_side = _prism_shape(spec, 0.0, h)
+        base_shape, X_base = _prism_shape(spec, 0.0, min(0.02, 0.25 * h))
+        volume = CalcSpatialInertia(side_shape, 1.0).get_mass()  # unit density, about the shape frame
+        M = CalcSpatialInertia(side_shape, float(spec.mass) / volume)
+        body = self.plant.AddRigidBody(spec.name, M.ReExpress(X_side.rotation()).Shift(-X_side.translation()))
+        size = float(np.sqrt(spec.shape.polygon().area)) / 2
+        mu_side = partner_friction(float(spec.friction), self.mu_car)
+        mu_base = partner_friction(float(self.params.floor_friction), self.mu_floor)
+        sid = self.plant.RegisterCollisionGeometry(body, X_side, side_shape, "side", self.props(mu_side, True, size))
+        bid = self.plant.RegisterCollisionGeometry(body, X_base, base_shape, "base", self.props(mu_base, True, size))
+        self.plant.RegisterVisualGeometry(body, X_side, side_shape, "visual", np.array([0.95, 0.78, 0.2, 1.0]))
+        self.owner[sid] = self.owner[bid] = spec.name
+        return body, sid, bid
+
+    def add_car(self) -> tuple[Any, Any]:
+        """Chassis and bumper as one body on a planar joint from the world; (body, joint)."""
+        from pydrake.geometry import Box
+        from pydrake.math import RigidTransform
+        from pydrake.multibody.tree import PlanarJoint, SpatialInertia
+
+        r, p = self.task.robot, self.params
+        t, zc = p.bumper_thickness, p.car_clearance + p.car_height / 2
+        car = self.plant.AddRigidBody(
+            CAR, SpatialInertia.SolidBoxWithMass(p.car_mass, r.rear + r.front, r.width, p.car_height)
+        )
+        chassis = Box(r.rear + r.front - t, r.width, p.car_height)
+        X_chassis = RigidTransform([(r.front - t - r.rear) / 2, 0.0, zc])
+        props = self.props(self.mu_car, False)
+        self.collide(car, X_chassis, chassis, "chassis", props, CAR, [0.2, 0.4, 0.85, 1.0])
+        bumper = Box(t, r.width, p.car_height)
+        self.collide(
+            car, RigidTransform([r.front - t / 2, 0.0, zc]), bumper, "bumper", props, CAR, [0.1, 0.1, 0.1, 1.0]
+        )
+        joint = self.plant.AddJoint(
+            PlanarJoint("car_planar", self.plant.world_frame(), car.body_frame(), damping=np.zeros(3))
+        )
+        return car, joint
+
+
 def build_model(task: Task, params: PhysicsParams, *, meshcat: Any = None) -> SimModel:
     """The diagram (plant + scene graph, and a Meshcat visualiser when `meshcat` is given)
     with every block at its start pose and the car at the task's robot start."""
-    from pydrake.geometry import (
-        AddCompliantHydroelasticProperties,
-        AddContactMaterial,
-        AddRigidHydroelasticProperties,
-        Box,
-        CollisionFilterDeclaration,
-        GeometrySet,
-        ProximityProperties,
-    )
+    from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
     from pydrake.math import RigidTransform, RollPitchYaw
-    from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlantConfig
-    from pydrake.multibody.tree import CalcSpatialInertia, PlanarJoint, SpatialInertia, UnitInertia
-    from pydrake.systems.framework import DiagramBuilder
 
-    builder = DiagramBuilder()
-    config = MultibodyPlantConfig(
-        time_step=params.time_step,
-        contact_model=params.contact_model,
-        discrete_contact_approximation=params.contact_approximation,
-        sap_near_rigid_threshold=params.near_rigid_threshold,
-    )
-    plant, scene_graph = AddMultibodyPlant(config, builder)
-    owner: dict[Any, str] = {}
-    hydro = params.contact_model != "point"
-
-    def props(friction: float, compliant: bool, *, size: float | None = None) -> ProximityProperties:
-        p = ProximityProperties()
-        AddContactMaterial(
-            dissipation=params.dissipation,
-            friction=CoulombFriction(friction, friction),
-            properties=p,
-        )
-        if hydro:
-            if compliant:
-                AddCompliantHydroelasticProperties(
-                    resolution_hint=size or 0.05, hydroelastic_modulus=params.hydroelastic_modulus, properties=p
-                )
-            else:
-                AddRigidHydroelasticProperties(resolution_hint=size or 0.05, properties=p)
-        return p
-
-    # One reference coefficient for the car's and the walls' geometry, the floor's own; the
-    # blocks' coefficients are solved for so that each pair combines to the task's numbers.
-    mu_objects = [float(o.friction) for o in task.objects]
-    mu_car = max([1.0, *mu_objects])
-    mu_floor_geom = max(1.0, float(params.floor_friction))
-
-    # --- the room: floor and walls on one body welded to the world (drake#24773)
-    W, H = task.workspace.width, task.workspace.height
-    room = plant.AddRigidBody(ROOM, SpatialInertia(1.0, np.zeros(3), UnitInertia(1.0, 1.0, 1.0)))
-    plant.WeldFrames(plant.world_frame(), room.body_frame(), RigidTransform())
-    margin, thick, wall_h = 0.3, 0.2, 0.3
-    floor = Box(W + 2 * margin, H + 2 * margin, 0.1)
-    X_floor = RigidTransform([W / 2, H / 2, -0.05])
-    floor_id = plant.RegisterCollisionGeometry(room, X_floor, floor, "floor", props(mu_floor_geom, False))
-    owner[floor_id] = FLOOR
-    plant.RegisterVisualGeometry(room, X_floor, floor, "floor_visual", np.array([0.92, 0.92, 0.9, 1.0]))
-    walls = {
-        "wall_south": (Box(W + 2 * thick, thick, wall_h), [W / 2, -thick / 2, wall_h / 2]),
-        "wall_north": (Box(W + 2 * thick, thick, wall_h), [W / 2, H + thick / 2, wall_h / 2]),
-        "wall_west": (Box(thick, H, wall_h), [-thick / 2, H / 2, wall_h / 2]),
-        "wall_east": (Box(thick, H, wall_h), [W + thick / 2, H / 2, wall_h / 2]),
-    }
-    for name, (shape, p) in walls.items():
-        X = RigidTransform(p)
-        owner[plant.RegisterCollisionGeometry(room, X, shape, name, props(mu_car, False))] = WALL
-        plant.RegisterVisualGeometry(room, X, shape, name + "_visual", np.array([0.45, 0.45, 0.5, 1.0]))
-
-    # --- the blocks
-    h = params.block_height
-    base_h = min(0.02, 0.25 * h)
-    blocks: dict[str, Any] = {}
-    base_ids, side_ids = [], []
+    b = _Builder(task, params)
+    floor_id = b.add_room()
+    blocks, side_ids, base_ids = {}, [], []
     for spec in task.objects:
-        side_shape, X_side = _prism_shape(spec, 0.0, h)
-        base_shape, X_base = _prism_shape(spec, 0.0, base_h)
-        inertia = CalcSpatialInertia(side_shape, 1.0)  # unit density, about the shape frame
-        volume = inertia.get_mass()
-        M = CalcSpatialInertia(side_shape, float(spec.mass) / volume)
-        M_B = M.ReExpress(X_side.rotation()).Shift(-X_side.translation())  # about the body origin
-        body = plant.AddRigidBody(spec.name, M_B)
-        size = float(np.sqrt(spec.shape.polygon().area))
-        mu_side = partner_friction(float(spec.friction), mu_car)
-        mu_base = partner_friction(float(params.floor_friction), mu_floor_geom)
-        sid = plant.RegisterCollisionGeometry(body, X_side, side_shape, "side", props(mu_side, True, size=size / 2))
-        bid = plant.RegisterCollisionGeometry(body, X_base, base_shape, "base", props(mu_base, True, size=size / 2))
-        plant.RegisterVisualGeometry(body, X_side, side_shape, "visual", np.array([0.95, 0.78, 0.2, 1.0]))
-        owner[sid] = owner[bid] = spec.name
+        blocks[spec.name], sid, bid = b.add_block(spec)
         side_ids.append(sid)
         base_ids.append(bid)
-        blocks[spec.name] = body
-
-    # --- the car: chassis and bumper, one body on a planar joint
-    r = task.robot
-    t = params.bumper_thickness
-    z0 = params.car_clearance
-    zc = z0 + params.car_height / 2
-    car = plant.AddRigidBody(
-        CAR,
-        SpatialInertia.SolidBoxWithMass(params.car_mass, r.rear + r.front, r.width, params.car_height),
-    )
-    chassis = Box(r.rear + r.front - t, r.width, params.car_height)
-    X_chassis = RigidTransform([(r.front - t - r.rear) / 2, 0.0, zc])
-    bumper = Box(t, r.width, params.car_height)
-    X_bumper = RigidTransform([r.front - t / 2, 0.0, zc])
-    chassis_id = plant.RegisterCollisionGeometry(car, X_chassis, chassis, "chassis", props(mu_car, False))
-    bumper_id = plant.RegisterCollisionGeometry(car, X_bumper, bumper, "bumper", props(mu_car, False))
-    owner[chassis_id] = owner[bumper_id] = CAR
-    plant.RegisterVisualGeometry(car, X_chassis, chassis, "chassis_visual", np.array([0.2, 0.4, 0.85, 1.0]))
-    plant.RegisterVisualGeometry(car, X_bumper, bumper, "bumper_visual", np.array([0.1, 0.1, 0.1, 1.0]))
-    joint = plant.AddJoint(PlanarJoint("car_planar", plant.world_frame(), car.body_frame(), damping=np.zeros(3)))
-    plant.Finalize()
+    car, joint = b.add_car()
+    b.plant.Finalize()
 
     # The blocks' base slabs see only the floor; their sides never see it.
-    floor_ids = [floor_id]
-    others = [g for g in owner if g not in floor_ids and g not in base_ids]
-    cfm = scene_graph.collision_filter_manager()
+    others = [g for g in b.owner if g != floor_id and g not in base_ids]
+    cfm = b.scene_graph.collision_filter_manager()
     cfm.Apply(CollisionFilterDeclaration().ExcludeBetween(GeometrySet(base_ids), GeometrySet(others)))
-    cfm.Apply(CollisionFilterDeclaration().ExcludeBetween(GeometrySet(side_ids), GeometrySet(floor_ids)))
+    cfm.Apply(CollisionFilterDeclaration().ExcludeBetween(GeometrySet(side_ids), GeometrySet([floor_id])))
     cfm.Apply(CollisionFilterDeclaration().ExcludeWithin(GeometrySet(base_ids)))
 
     for spec in task.objects:
         x, y, th = spec.pose.as_tuple()
-        plant.SetDefaultFloatingBaseBodyPose(blocks[spec.name], RigidTransform(RollPitchYaw(0, 0, th), [x, y, 0.0]))
-    joint.set_default_pose([r.start.x, r.start.y], r.start.theta)
+        b.plant.SetDefaultFloatingBaseBodyPose(blocks[spec.name], RigidTransform(RollPitchYaw(0, 0, th), [x, y, 0.0]))
+    start = task.robot.start
+    joint.set_default_pose([start.x, start.y], start.theta)
 
     visualizer = None
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams
 
-        visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, MeshcatVisualizerParams())
-    diagram = builder.Build()
+        visualizer = MeshcatVisualizer.AddToBuilder(b.builder, b.scene_graph, meshcat, MeshcatVisualizerParams())
     return SimModel(
-        diagram=diagram,
-        plant=plant,
-        scene_graph=scene_graph,
+        diagram=b.builder.Build(),
+        plant=b.plant,
+        scene_graph=b.scene_graph,
         car_body=car,
         car_joint=joint,
         blocks=blocks,
-        owner=owner,
+        owner=b.owner,
         base_geometry=dict(zip([o.name for o in task.objects], base_ids, strict=True)),
         floor_geometry=floor_id,
         symmetry_period={o.name: o.shape.polygon().symmetry_period for o in task.objects},

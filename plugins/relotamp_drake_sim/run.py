@@ -304,192 +304,218 @@ def simulate_plan(
 ) -> RunResult:
     """Run `plan` in the plant with `controller` tracking its timed trajectory; the plan is
     not modified.  `progress(t_sim, t_expected)` is called about once per simulated second."""
-    from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
-    from pydrake.systems.analysis import Simulator
+    run = _Run(task, plan, controller, physics or PhysicsParams(), params or RunParams(), meshcat)
+    return run.run(progress)
 
-    from relotamp.plan.timing import time_plan
 
-    physics = physics or PhysicsParams()
-    params = params or RunParams()
-    traj = time_plan(plan, task.robot)
-    limits = task.robot.car_limits()
-    model = build_model(task, physics, meshcat=meshcat)
-    simulator = Simulator(model.diagram)
-    root = simulator.get_mutable_context()
-    pc = model.plant.GetMyMutableContextFromRoot(root)
-    car = KinematicCar(model.car_joint, pc, limits)
-    tracker = controller.start(traj, limits)
-    where = _Progress(traj)
-    contacts = _Contacts(model, pc, params.min_contact_force)
-    names = [o.name for o in task.objects]
-    joints = {n: _floating_joint(model, n) for n in names}
+class _Run:
+    """One simulation: the plant, the car, the tracker and what is measured on the way."""
 
-    actions = plan.actions
-    pushed = [a.object if a.kind in PUSH_KINDS else None for a in actions]
-    active = active_sets(task, plan, traj, params.lock_margin) if params.lock_far else None
-    locked: dict[str, Any] = {}  # object -> the transient filter of its floor contact
-    sg_context = model.scene_graph.GetMyMutableContextFromRoot(root)
+    def __init__(
+        self, task: Task, plan: Plan, controller: Controller, physics: PhysicsParams, params: RunParams, meshcat: Any
+    ):
+        from pydrake.systems.analysis import Simulator
 
-    def set_locks(ai: int) -> None:
+        from relotamp.geometry.footprint import RobotFootprint
+        from relotamp.plan.timing import time_plan
+
+        self.task, self.plan, self.physics, self.params = task, plan, physics, params
+        self.traj = traj = time_plan(plan, task.robot)
+        limits = task.robot.car_limits()
+        self.model = model = build_model(task, physics, meshcat=meshcat)
+        self.simulator = Simulator(model.diagram)
+        root = self.simulator.get_mutable_context()
+        self.pc = model.plant.GetMyMutableContextFromRoot(root)
+        self.sg_context = model.scene_graph.GetMyMutableContextFromRoot(root)
+        self.car = KinematicCar(model.car_joint, self.pc, limits)
+        self.tracker = controller.start(traj, limits)
+        self.where = _Progress(traj)
+        self.contacts = _Contacts(model, self.pc, params.min_contact_force)
+        self.names = [o.name for o in task.objects]
+        self.joints = {n: _floating_joint(model, n) for n in self.names}
+        self.actions = plan.actions
+        self.pushed = [a.object if a.kind in PUSH_KINDS else None for a in self.actions]
+        self.active = active_sets(task, plan, traj, params.lock_margin) if params.lock_far else None
+        self.locked: dict[str, Any] = {}  # object -> the transient filter of its floor contact
+        self.spans = []  # travel span of each action, for the approach and departure allowances
+        for i in range(len(self.actions)):
+            rows = np.flatnonzero(traj.action == i)
+            self.spans.append((float(traj.s[rows[0]]), float(traj.s[rows[-1]])) if len(rows) else (math.nan, math.nan))
+        r = task.robot
+        self.footprint = RobotFootprint(rear=r.rear, front=r.front, width=r.width)
+        self.polygons = {o.name: o.shape.polygon() for o in task.objects}
+        # measurements
+        self.t = 0.0
+        self.cur_action = -1
+        self.slip_ref: dict[str, np.ndarray] = {}
+        self.start_offset: dict[int, float] = {}  # push action -> its object's offset on the bumper at the start (m)
+        self.max_slip = {n: (0.0, 0.0) for n in self.names}
+        self.slips: list[SlipRecord] = []
+        self.max_ct = 0.0
+        self.push_log: list[PushEnd] = []
+        self.n_steps = 0
+        self.finished = False
+
+    # ------------------------------------------------------------------ locking
+    def set_locks(self, ai: int) -> None:
         """Lock the joints of the blocks far from action `ai` and drop their floor contact
         (a locked block cannot move, so its contact with the floor only costs time)."""
-        if active is None:
+        from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
+
+        if self.active is None:
             return
-        want = {n for n in names if n not in active[ai]} if 0 <= ai < len(active) else set()
-        if want == set(locked):
+        want = {n for n in self.names if n not in self.active[ai]} if 0 <= ai < len(self.active) else set()
+        if want == set(self.locked):
             return
-        filters = model.scene_graph.collision_filter_manager(sg_context)
-        for n in set(locked) - want:
-            filters.RemoveDeclaration(locked.pop(n))
-            joints[n].Unlock(pc)
-        for n in want - set(locked):
-            joints[n].Lock(pc)
-            locked[n] = filters.ApplyTransient(
+        filters = self.model.scene_graph.collision_filter_manager(self.sg_context)
+        for n in set(self.locked) - want:
+            filters.RemoveDeclaration(self.locked.pop(n))
+            self.joints[n].Unlock(self.pc)
+        for n in want - set(self.locked):
+            self.joints[n].Lock(self.pc)
+            self.locked[n] = filters.ApplyTransient(
                 CollisionFilterDeclaration().ExcludeBetween(
-                    GeometrySet(model.base_geometry[n]), GeometrySet(model.floor_geometry)
+                    GeometrySet(self.model.base_geometry[n]), GeometrySet(self.model.floor_geometry)
                 )
             )
 
-    # travel span of each action, for the approach and departure allowances
-    spans = []
-    for i in range(len(actions)):
-        rows = np.flatnonzero(traj.action == i)
-        spans.append((float(traj.s[rows[0]]), float(traj.s[rows[-1]])) if len(rows) else (math.nan, math.nan))
-
-    def allowed(a: str, b: str) -> bool:
+    # ------------------------------------------------------------------ contacts
+    def allowed(self, a: str, b: str) -> bool:
         """Foreseen: a block on the floor; the car on the object it pushes, on the object of
         the next push in the last `APPROACH` m of the action before it, and on the object of
         the last push in the first `APPROACH` m after it."""
         if FLOOR in (a, b):
             return True
-        if CAR not in (a, b) or not 0 <= cur_action < len(actions):
+        ai = self.cur_action
+        if CAR not in (a, b) or not 0 <= ai < len(self.actions):
             return False
         other = b if a == CAR else a
-        if pushed[cur_action] == other:
+        if self.pushed[ai] == other:
             return True
-        s_now = float(where.progress.s)
-        lo, hi = spans[cur_action]
-        if cur_action + 1 < len(actions) and pushed[cur_action + 1] == other and s_now >= hi - APPROACH:
+        s_now = float(self.where.progress.s)
+        lo, hi = self.spans[ai]
+        if ai + 1 < len(self.actions) and self.pushed[ai + 1] == other and s_now >= hi - APPROACH:
             return True
-        return cur_action >= 1 and pushed[cur_action - 1] == other and s_now <= lo + APPROACH
+        return ai >= 1 and self.pushed[ai - 1] == other and s_now <= lo + APPROACH
 
-    simulator.Initialize()
-    if model.visualizer is not None:
-        model.visualizer.StartRecording(set_transforms_while_recording=False)
-    period = params.control_period
-    t = 0.0
-    t_limit = params.timeout_factor * traj.duration + 10.0
-    cur_action = -1
-    slip_ref: dict[str, np.ndarray] = {}
-    # push action -> its object's distance from its nominal place on the bumper at the start (m)
-    start_offset: dict[int, float] = {}
-    from relotamp.geometry.footprint import RobotFootprint
-
-    footprint = RobotFootprint(rear=task.robot.rear, front=task.robot.front, width=task.robot.width)
-    polygons = {o.name: o.shape.polygon() for o in task.objects}
-    max_slip = {n: (0.0, 0.0) for n in names}
-    slips: list[SlipRecord] = []
-    slipped: set[tuple[str, int]] = set()
-    max_ct = 0.0
-    push_log: list[PushEnd] = []
-    last_report = -1.0
-    n_steps = 0
-    wall0 = time.perf_counter()
-    cpu0 = time.process_time()
-    finished = False
-    while t < t_limit:
-        state = car.state()
-        row = where.update(np.array([state.x, state.y, state.theta]), state.speed)
-        ai = int(traj.action[row]) if len(traj) else -1
-        pushing = str(traj.pushing[row]) if len(traj) else ""
-        if ai != cur_action:
-            if 0 <= cur_action < len(actions) and pushed[cur_action]:
-                push_log.append(_push_end(model, pc, car.pose(), traj, actions, cur_action, t, start_offset))
-            cur_action = ai
-            set_locks(ai)
-        command = tracker.command(t, state)
-        max_ct = max(max_ct, float(tracker.cross_track_error))
-        # slip: the pushed object's pose in the car frame, against the push's first one
-        for n in list(slip_ref):
+    # ------------------------------------------------------------------ slip
+    def measure_slip(self, pushing: str, ai: int) -> None:
+        """The pushed object's pose in the car frame, against the one it had when its push
+        began (and, once, against its nominal place on the bumper)."""
+        for n in list(self.slip_ref):
             if n != pushing:
-                del slip_ref[n]
-        if pushing:
-            X_RO = _in_car_frame(car.pose(), _block_pose(model, pc, pushing))
-            if pushing not in slip_ref and ai >= 0:
-                nominal = footprint.object_offset_in_robot(polygons[pushing], actions[ai].face)
-                start_offset[ai] = float(np.hypot(*(X_RO[:2] - nominal[:2])))
-            ref = slip_ref.setdefault(pushing, X_RO)
-            d = float(np.hypot(*(X_RO[:2] - ref[:2])))
-            a = float(abs(wrap_angle(X_RO[2] - ref[2])))
-            m = max_slip[pushing]
-            max_slip[pushing] = (max(m[0], d), max(m[1], a))
-            if (d > params.slip_distance or a > params.slip_angle) and (pushing, ai) not in slipped:
-                slipped.add((pushing, ai))
-                slips.append(SlipRecord(pushing, ai, t, d, a))
-        if tracker.finished and abs(state.speed) < 1e-9:
-            finished = True
-            break
-        car.apply(command, period)
-        t += period
-        simulator.AdvanceTo(t)
-        n_steps += 1
-        contacts.update(t, cur_action, allowed)
-        if progress is not None and t - last_report >= 1.0:
-            last_report = t
-            progress(t, traj.duration)
-    if 0 <= cur_action < len(actions) and pushed[cur_action]:
-        push_log.append(_push_end(model, pc, car.pose(), traj, actions, cur_action, t, start_offset))
-    # let the blocks come to rest with the car stopped, then measure
-    car.stop()
-    set_locks(-1)
-    t_end = t + params.settle_time
-    while t < t_end - 1e-12:
-        car.stop()
-        t = min(t + period, t_end)
-        simulator.AdvanceTo(t)
-        contacts.update(t, cur_action, allowed)
-    wall = time.perf_counter() - wall0
-    cpu = time.process_time() - cpu0
-    if progress is not None:
-        progress(t, traj.duration)
-    if model.visualizer is not None:
-        model.visualizer.StopRecording()
-        model.visualizer.PublishRecording()
+                del self.slip_ref[n]
+        if not pushing:
+            return
+        X_RO = _in_car_frame(self.car.pose(), _block_pose(self.model, self.pc, pushing))
+        if pushing not in self.slip_ref and ai >= 0:
+            nominal = self.footprint.object_offset_in_robot(self.polygons[pushing], self.actions[ai].face)
+            self.start_offset[ai] = float(np.hypot(*(X_RO[:2] - nominal[:2])))
+        ref = self.slip_ref.setdefault(pushing, X_RO)
+        d = float(np.hypot(*(X_RO[:2] - ref[:2])))
+        a = float(abs(wrap_angle(X_RO[2] - ref[2])))
+        m = self.max_slip[pushing]
+        self.max_slip[pushing] = (max(m[0], d), max(m[1], a))
+        first = not any(s.object == pushing and s.action == ai for s in self.slips)
+        if (d > self.params.slip_distance or a > self.params.slip_angle) and first:
+            self.slips.append(SlipRecord(pushing, ai, self.t, d, a))
 
-    final, pos_err, head_err, ok, tipped = {}, {}, {}, {}, []
-    assignment = task.resolved_assignment()
-    for n in names:
-        X = model.plant.GetFreeBodyPose(pc, model.blocks[n])
-        p = X.translation()
-        rpy = X.rotation().ToRollPitchYaw()
-        if abs(rpy.roll_angle()) > 0.3 or abs(rpy.pitch_angle()) > 0.3:
-            tipped.append(n)
-        theta = float(wrap_angle(rpy.yaw_angle()))
-        final[n] = (float(p[0]), float(p[1]), theta)
-        goal = task.goal(assignment[n]).pose
-        pos_err[n] = float(math.hypot(p[0] - goal.x, p[1] - goal.y))
-        head_err[n] = heading_error(task, n, theta)
-        ok[n] = pos_err[n] <= params.position_tol and head_err[n] <= params.heading_tol and n not in tipped
-    return RunResult(
-        final_poses=final,
-        position_errors=pos_err,
-        heading_errors=head_err,
-        within_tolerance=ok,
-        max_slip=max_slip,
-        slips=slips,
-        contacts=[_with_clearance(e.record(), task, plan, traj) for e in contacts.events],
-        tipped=tipped,
-        max_cross_track=max_ct,
-        finished=finished,
-        sim_time=t,
-        wall_time=wall,
-        cpu_time=cpu,
-        plan_duration=traj.duration,
-        n_steps=n_steps,
-        car_final_pose=tuple(float(v) for v in car.pose()),
-        pushes=push_log,
-        params={"time_step": physics.time_step, "contact_model": physics.contact_model},
-    )
+    def log_push_end(self) -> None:
+        ai = self.cur_action
+        if 0 <= ai < len(self.actions) and self.pushed[ai]:
+            self.push_log.append(
+                _push_end(self.model, self.pc, self.car.pose(), self.traj, self.actions, ai, self.t, self.start_offset)
+            )
+
+    # ------------------------------------------------------------------ the loop
+    def control_step(self) -> bool:
+        """One control period; False once the tracker has finished and the car rests."""
+        state = self.car.state()
+        row = self.where.update(np.array([state.x, state.y, state.theta]), state.speed)
+        ai = int(self.traj.action[row]) if len(self.traj) else -1
+        if ai != self.cur_action:
+            self.log_push_end()
+            self.cur_action = ai
+            self.set_locks(ai)
+        command = self.tracker.command(self.t, state)
+        self.max_ct = max(self.max_ct, float(self.tracker.cross_track_error))
+        self.measure_slip(str(self.traj.pushing[row]) if len(self.traj) else "", ai)
+        if self.tracker.finished and abs(state.speed) < 1e-9:
+            self.finished = True
+            return False
+        self.car.apply(command, self.params.control_period)
+        self.advance(self.t + self.params.control_period)
+        self.n_steps += 1
+        return True
+
+    def advance(self, t: float) -> None:
+        self.t = t
+        self.simulator.AdvanceTo(t)
+        self.contacts.update(t, self.cur_action, self.allowed)
+
+    def run(self, progress: Callable[[float, float], None] | None) -> RunResult:
+        params, traj = self.params, self.traj
+        self.simulator.Initialize()
+        if self.model.visualizer is not None:
+            self.model.visualizer.StartRecording(set_transforms_while_recording=False)
+        t_limit = params.timeout_factor * traj.duration + 10.0
+        last_report = -1.0
+        wall0, cpu0 = time.perf_counter(), time.process_time()
+        while self.t < t_limit and self.control_step():
+            if progress is not None and self.t - last_report >= 1.0:
+                last_report = self.t
+                progress(self.t, traj.duration)
+        self.log_push_end()
+        # let the blocks come to rest with the car stopped, then measure
+        self.set_locks(-1)
+        t_end = self.t + params.settle_time
+        while self.t < t_end - 1e-12:
+            self.car.stop()
+            self.advance(min(self.t + params.control_period, t_end))
+        wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+        if progress is not None:
+            progress(self.t, traj.duration)
+        if self.model.visualizer is not None:
+            self.model.visualizer.StopRecording()
+            self.model.visualizer.PublishRecording()
+        return self.result(wall, cpu)
+
+    def result(self, wall: float, cpu: float) -> RunResult:
+        task, params = self.task, self.params
+        final, pos_err, head_err, ok, tipped = {}, {}, {}, {}, []
+        assignment = task.resolved_assignment()
+        for n in self.names:
+            X = self.model.plant.GetFreeBodyPose(self.pc, self.model.blocks[n])
+            p = X.translation()
+            rpy = X.rotation().ToRollPitchYaw()
+            if abs(rpy.roll_angle()) > 0.3 or abs(rpy.pitch_angle()) > 0.3:
+                tipped.append(n)
+            theta = float(wrap_angle(rpy.yaw_angle()))
+            final[n] = (float(p[0]), float(p[1]), theta)
+            goal = task.goal(assignment[n]).pose
+            pos_err[n] = float(math.hypot(p[0] - goal.x, p[1] - goal.y))
+            head_err[n] = heading_error(task, n, theta)
+            ok[n] = pos_err[n] <= params.position_tol and head_err[n] <= params.heading_tol and n not in tipped
+        return RunResult(
+            final_poses=final,
+            position_errors=pos_err,
+            heading_errors=head_err,
+            within_tolerance=ok,
+            max_slip=self.max_slip,
+            slips=self.slips,
+            contacts=[_with_clearance(e.record(), task, self.plan, self.traj) for e in self.contacts.events],
+            tipped=tipped,
+            max_cross_track=self.max_ct,
+            finished=self.finished,
+            sim_time=self.t,
+            wall_time=wall,
+            cpu_time=cpu,
+            plan_duration=self.traj.duration,
+            n_steps=self.n_steps,
+            car_final_pose=tuple(float(v) for v in self.car.pose()),
+            pushes=self.push_log,
+            params={"time_step": self.physics.time_step, "contact_model": self.physics.contact_model},
+        )
 
 
 def planned_clearance(task: Task, plan: Plan, traj: TimedTrajectory, action: int, name: str) -> float:
