@@ -16,7 +16,6 @@ import pytest
 pytest.importorskip("pydrake")
 
 from cli_helpers import run_cli  # noqa: E402
-from relotamp.interfaces.segments import integrate_pieces  # noqa: E402
 
 from relotamp.geometry import ConvexPolygon  # noqa: E402
 from relotamp.geometry.footprint import RobotFootprint  # noqa: E402
@@ -30,6 +29,16 @@ from relotamp.task.model import Pose2  # noqa: E402
 START = (1.0, 2.0, 0.0)
 
 
+def arc_end(X: np.ndarray, k: float, s: float) -> np.ndarray:
+    """The pose after `s` m forward on curvature `k` from `X` (closed form, the oracle)."""
+    x, y, th = X
+    if abs(k) < 1e-12:
+        return np.array([x + s * math.cos(th), y + s * math.sin(th), th])
+    return np.array(
+        [x + (math.sin(th + k * s) - math.sin(th)) / k, y - (math.cos(th + k * s) - math.cos(th)) / k, th + k * s]
+    )
+
+
 def push_scene(curvature=0.0, length=1.0, friction=0.73, robot=None, others=()):
     """A task with block A at the bumper of the car at START, its goal where a push of
     `length` m at `curvature` (1/m) puts it, and the plan of that one push.  `others`:
@@ -39,7 +48,7 @@ def push_scene(curvature=0.0, length=1.0, friction=0.73, robot=None, others=()):
     X_WR = np.array(START)
     X_WO = compose(X_WR, fp.object_offset_in_robot(poly, 0))
     face = next(k for k in range(4) if np.allclose(fp.pushing_pose(X_WO, poly, k), X_WR, atol=1e-9))
-    end = integrate_pieces(X_WR[None], np.array([curvature]), np.array([length]))[-1]
+    end = arc_end(X_WR, curvature, length)
     X_goal = compose(end, fp.object_offset_in_robot(poly, 0))
     X_goal[2] = wrap_angle(X_goal[2])
     objects = [{"name": "A", "pose": [float(v) for v in X_WO], "friction": friction}]
@@ -103,21 +112,26 @@ def test_partner_friction_combines_to_the_pair_coefficient():
 
 
 @pytest.mark.parametrize(
-    "curvature, pos_tol, head_tol",
-    [(0.0, 0.008, 0.005), (1 / 1.43, 0.015, 0.03)],
-    ids=["straight", "arc-rho-push"],
+    "controller, curvature, pos_tol, head_tol",
+    [
+        ("pure-pursuit", 0.0, 0.002, 0.002),
+        ("sampling-mpc", 1 / 1.43, 0.003, 0.01),
+        # pure pursuit ends an arc about 0.02 rad behind in heading, 9 mm at the block
+        ("pure-pursuit", 1 / 1.43, 0.015, 0.03),
+    ],
+    ids=["straight", "arc-rho-push-mpc", "arc-rho-push-pursuit"],
 )
-def test_push_ends_where_the_plan_puts_the_block(curvature, pos_tol, head_tol):
+def test_push_ends_where_the_plan_puts_the_block(controller, curvature, pos_tol, head_tol):
     task, plan = push_scene(curvature)
     assert verify_plan(task, plan).ok
-    report = simulator().simulate(task, plan)
+    report = simulator(controller=controller).simulate(task, plan)
     assert report.success, report.message
     assert report.tracking_finished
     assert not report.slips and not report.contacts
-    # the block stays on the bumper to within 2 mm: the physics moved it as the plan does
-    assert rigid_carry_error(task, report) < 0.002
+    # the block stays on the bumper to within 1.5 mm: the physics moved it as the plan does
+    assert rigid_carry_error(task, report) < 0.0015
     assert report.max_slip["A"][0] < 0.003
-    # the end error is the car's own (the tracker stops a few mm short, and lags on arcs)
+    # the rest of the end error is the car's own tracking
     assert report.position_errors["A"] < pos_tol
     assert report.heading_errors["A"] < head_tol
 
@@ -157,6 +171,7 @@ def test_grazing_another_block_is_reported():
     contact = next(c for c in report.contacts if set(c.parties) == {"car", "B"})
     # the front corner reaches B's near edge after 5 cm of travel (about 0.4 s at 0.73 m/s^2)
     assert contact.action == 0 and 0.3 < contact.start < 1.0 and contact.max_force > 0.01
+    assert contact.planned_clearance == 0.0  # the plan's own footprint overlaps B
     assert not report.success  # B was shoved off its goal
 
 
@@ -222,3 +237,45 @@ def test_heading_error_is_modulo_symmetry():
     task, _ = push_scene(0.0)
     goal = task.goal("A").pose.theta
     assert heading_error(task, "A", goal + math.pi / 2 + 0.01) == pytest.approx(0.01, abs=1e-9)
+
+
+def test_bench_sim_table_and_json_lines(tmp_path):
+    good_task, good_plan = _files(tmp_path / "good")
+    bad_task, bad_plan = _files(tmp_path / "bad", curvature=1 / 1.43, friction=0.05)
+    lines = tmp_path / "runs.jsonl"
+    args = ("bench-sim", good_plan, bad_plan, "--task", good_task, "--task", bad_task, "--out", lines)
+    r = run_cli(*args)
+    assert r.exit_code == 1, r.stdout + r.stderr  # one plan failed
+    assert "1/2 plans (50 %)" in r.stdout and "slip" in r.stdout
+    rows = [json.loads(x) for x in lines.read_text().splitlines()]
+    assert [row["success"] for row in rows] == [True, False]
+    assert rows[1]["failure_causes"] == ["slip"] and rows[1]["slips"][0]["object"] == "A"
+    assert run_cli(*args).exit_code == 2  # the JSONL exists: --force needed
+    r = run_cli("bench-sim", good_plan, "--task", good_task, "--task", bad_task)
+    assert r.exit_code == 2 and "once per plan" in r.stderr
+
+
+def test_a_convex_polygon_block_rests_on_the_floor():
+    """A non-square shape becomes an extruded `Convex` with its own mass and inertia."""
+    from pydrake.systems.analysis import Simulator
+
+    from relotamp.physics.plant import PhysicsParams, build_model
+
+    r = 0.09
+    hexagon = [[r * math.cos(k * math.pi / 3), r * math.sin(k * math.pi / 3)] for k in range(6)]
+    task = task_from_document(
+        {
+            "version": 1,
+            "objects": [{"name": "H", "shape": {"vertices": hexagon}, "mass": 0.6, "pose": [2.0, 2.0, 0.3]}],
+            "goals": [{"name": "H", "pose": [2.0, 2.0, 0.3]}],
+        },
+        source="<test>",
+    )
+    model = build_model(task, PhysicsParams())
+    sim = Simulator(model.diagram)
+    sim.AdvanceTo(1.0)
+    pc = model.plant.GetMyContextFromRoot(sim.get_context())
+    X = model.plant.GetFreeBodyPose(pc, model.blocks["H"])
+    assert X.translation() == pytest.approx([2.0, 2.0, 0.0], abs=1e-4)
+    assert X.rotation().ToRollPitchYaw().yaw_angle() == pytest.approx(0.3, abs=1e-4)
+    assert model.blocks["H"].default_mass() == pytest.approx(0.6)

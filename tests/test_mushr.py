@@ -34,9 +34,9 @@ from relotamp.plan.model import Action, PathSegment, Piece, Plan, PlanMeta, comp
 from relotamp.plan.tracking import create_controller
 from relotamp.plan.verifier import verify_plan
 from relotamp.planner.planner import plan_task
-from relotamp.replan import goal_error, observed_task
 from relotamp.plugin_manager import default_registry
 from relotamp.registry import ComponentEntry, Registry
+from relotamp.replan import goal_error, observed_task
 from relotamp.rosbridge import messages
 from relotamp.rosbridge.client import LinkError, RosbridgeClient
 from relotamp.rosbridge.server import RosbridgeServer

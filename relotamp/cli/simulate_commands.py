@@ -109,8 +109,9 @@ def run_one(sim: Any, task: Any, plan: Any, label: str, html: Path | None = None
 
         def progress(t: float, total: float) -> None:
             if state["task"] is None:
-                state["task"] = bar.add_task(f"simulating {label} (s)", total=max(1, math.ceil(total)))
-            now = int(t)
+                state["total"] = max(1, math.ceil(total))
+                state["task"] = bar.add_task(f"simulating {label} (s)", total=state["total"])
+            now = min(int(t), state["total"])  # a lagging car runs past the plan's duration
             if now > state["done"]:
                 bar.update(state["task"], advance=now - state["done"])
                 state["done"] = now
@@ -149,8 +150,10 @@ def print_report(report: Any, label: str) -> None:
             highlight=False,
         )
     for c in report.contacts:
+        room = "" if not math.isfinite(c.planned_clearance) else f"; the plan's clearance {_mm(c.planned_clearance)} mm"
         out.print(
-            f"contact: {c.a} - {c.b} from t = {c.start:.2f} to {c.end:.2f} s (action {c.action}, peak {c.max_force:.2f} N)",
+            f"contact: {c.a} - {c.b} from t = {c.start:.2f} to {c.end:.2f} s "
+            f"(action {c.action}, peak {c.max_force:.2f} N{room})",
             highlight=False,
         )
     if report.tipped:
@@ -272,16 +275,20 @@ def bench_sim(
     if len(task) > 1 and len(task) != len(files):
         raise InputError(f"--task given {len(task)} times for {len(files)} plans; give it once or once per plan")
     rows: list[dict[str, Any]] = []
-    lines: list[str] = []
+    if out_path is not None:  # one line per plan as it finishes, so a long run keeps what it did
+        write_new_file(out_path, "", force)
+    # every input checked before the first (long) simulation
+    checked = []
     for i, path in enumerate(files):
         source = _task_for(path, task, i)
-        the_task, the_plan = load_checked(source, path)
+        checked.append((path, source, *load_checked(source, path)))
+    for i, (path, source, the_task, the_plan) in enumerate(checked):
         report = run_one(sim, the_task, the_plan, f"{path.name} ({i + 1}/{len(files)})")
         row = {"plan": str(path), "task": source, "n_objects": len(report.final_poses), **report.to_dict()}
         rows.append(row)
-        lines.append(json.dumps(row))
-    if out_path is not None:
-        write_new_file(out_path, "\n".join(lines) + "\n", force)
+        if out_path is not None:
+            with out_path.open("a", encoding="utf-8") as fh:
+                fh.write(json.dumps(row) + "\n")
 
     table = Table(title=f"bench-sim: {len(rows)} plans, {simulator} / {controller}", title_justify="left")
     for col in (

@@ -16,7 +16,10 @@ if TYPE_CHECKING:
 class ContactRecord:
     """A contact the plan did not foresee: the two parties (object names, `car`, `wall`),
     when it began and was last seen (simulated s), the plan action it began in, and its
-    peak normal force (N)."""
+    peak normal force (N).  `planned_clearance` (m), for the car and an object, is how
+    close the plan itself brings the car's footprint to that object's planned pose in
+    that action (NaN when not computed): near zero, the plan left no room for tracking
+    errors."""
 
     a: str
     b: str
@@ -24,6 +27,7 @@ class ContactRecord:
     end: float
     action: int
     max_force: float
+    planned_clearance: float = math.nan
 
     @property
     def parties(self) -> tuple[str, str]:
@@ -84,8 +88,9 @@ class SimulationReport:
 
     def failure_causes(self) -> list[str]:
         """Why objects missed their goals, as far as the run tells: 'slip', 'contact',
-        'tipped', 'tracking' (the car did not reach the end of the plan), or 'drift'
-        when none of those was seen.  Empty for a success."""
+        'tipped', 'unfinished' (the car did not reach the end of the plan), or
+        'tracking' when none of those was seen (the car's own tracking errors, carried
+        from push to push, put the objects off).  Empty for a success."""
         if self.success:
             return []
         causes = []
@@ -96,8 +101,8 @@ class SimulationReport:
         if self.tipped:
             causes.append("tipped")
         if not self.tracking_finished:
-            causes.append("tracking")
-        return causes or ["drift"]
+            causes.append("unfinished")
+        return causes or ["tracking"]
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (tuples become lists; derived figures included)."""

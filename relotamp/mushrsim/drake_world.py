@@ -70,7 +70,7 @@ class DrakeWorld:
             from relotamp.physics.car import KinematicCar
             from relotamp.physics.plant import PhysicsParams, build_model
         except ImportError as exc:
-            raise InputError(f"--physics drake needs the drake-sim plugin and pydrake: {exc}") from None
+            raise InputError(f"--physics drake needs pydrake: {exc}") from None
         if car_pose is not None:
             from relotamp.task.model import Pose2
 
