@@ -640,6 +640,15 @@ def test_cpu_budget_clock_gives_the_same_plan(tmp_path):
     _bad(run_cli("plan", ROOM, "--budget", "inf"), "--budget")
 
 
+def test_bench_plan_takes_the_budget_clock(tmp_path):
+    out = tmp_path / "b.jsonl"
+    result = run_cli("bench-plan", str(ROOM), "--methods", "relopush-b", "--budget-clock", "cpu", "--out", out)
+    assert result.exit_code == 0, result.output
+    (record,) = [json.loads(line) for line in out.read_text().splitlines()]
+    assert record["budget_clock"] == "cpu" and record["status"] == "success"
+    _bad(run_cli("bench-plan", str(ROOM), "--budget-clock", "sundial"), "--budget-clock")
+
+
 def test_cpu_budget_clock_does_not_count_waiting():
     from relotamp.planner.planner import build_context
     from relotamp.task.loader import load_task

@@ -33,7 +33,7 @@ def sources_for(spec: str, instances: range) -> list[str]:
     return scenario_sources(spec, instances)
 
 
-def run_one(source: str, method: str, budget: float, seed: int) -> dict[str, Any]:
+def run_one(source: str, method: str, budget: float, seed: int, budget_clock: str = "wall") -> dict[str, Any]:
     """Plan one instance in this process; never raises (crashes become records).
 
     The benchmark worker's `run_spec` (the one copy of a run) on `source` as a scenario:
@@ -44,7 +44,7 @@ def run_one(source: str, method: str, budget: float, seed: int) -> dict[str, Any
     from relotamp.task.loader import split_source
 
     path, index = split_source(source)
-    spec = RunSpec(str(path), index or 0, method, seed, budget, task_source=source)
+    spec = RunSpec(str(path), index or 0, method, seed, budget, task_source=source, budget_clock=budget_clock)
     return run_spec(spec)
 
 
@@ -94,20 +94,27 @@ def summarise(records: list[dict[str, Any]]) -> list[Summary]:
     return out
 
 
-def _run_job(job: tuple[str, str, str, float, int]) -> dict[str, Any]:
-    set_name, source, method, budget, seed = job
-    record = run_one(source, method, budget, seed)
+def _run_job(job: tuple[str, str, str, float, int, str]) -> dict[str, Any]:
+    set_name, source, method, budget, seed, budget_clock = job
+    record = run_one(source, method, budget, seed, budget_clock)
     record["set"] = set_name
     return record
 
 
 def run_benchmark(
-    sets: list[str], methods: list[str], instances: range, budget: float, seed: int, jobs: int = 1
+    sets: list[str],
+    methods: list[str],
+    instances: range,
+    budget: float,
+    seed: int,
+    jobs: int = 1,
+    budget_clock: str = "wall",
 ) -> Iterator[dict[str, Any]]:
     """Yield one record per (instance, method); with `jobs` > 1 in worker processes (records
-    then arrive in completion order)."""
+    then arrive in completion order).  `budget_clock` "cpu" measures each run's budget in
+    CPU time of its process (results independent of the machine's load)."""
     work = [
-        (Path(spec).name, source, method, budget, seed)
+        (Path(spec).name, source, method, budget, seed, budget_clock)
         for spec in sets
         for source in sources_for(spec, instances)
         for method in methods

@@ -8,7 +8,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from relotamp.cli.common import check_output_path, err, out, progress_bar, reports_errors
+from relotamp.cli.common import check_budget, check_output_path, err, out, progress_bar, reports_errors
 from relotamp.errors import InputError
 
 
@@ -18,6 +18,9 @@ def bench_plan(
     methods: str = typer.Option("relopush-b", "--methods", help="comma-separated method presets"),
     instances: str = typer.Option("0:100", "--instances", help="START:STOP entries of each set"),
     budget: float = typer.Option(60.0, "--budget", help="seconds per run"),
+    budget_clock: str = typer.Option(
+        "wall", "--budget-clock", help="what --budget measures: 'wall' or 'cpu' time of each run (see `plan`)"
+    ),
     seed: int = typer.Option(0, "--seed"),
     output: Path | None = typer.Option(None, "--out", help="append one JSON record per run to this JSONL file"),
     jobs: int = typer.Option(1, "--jobs", "-j", help="worker processes"),
@@ -25,6 +28,7 @@ def bench_plan(
     """Plan every instance with every method; print success rate, times and lengths."""
     from relotamp.bench.planning import append_jsonl, parse_range, run_benchmark, sources_for, summarise
 
+    check_budget(budget, budget_clock)
     method_list = [m.strip() for m in methods.split(",") if m.strip()]
     if output is not None:
         check_output_path(output, False, "--out", append=True)  # before any run
@@ -35,7 +39,7 @@ def bench_plan(
     records = []
     with progress_bar() as progress:
         bar = progress.add_task("planning", total=total)
-        for record in run_benchmark(sets, method_list, rng, budget, seed, jobs=jobs):
+        for record in run_benchmark(sets, method_list, rng, budget, seed, jobs=jobs, budget_clock=budget_clock):
             records.append(record)
             if output is not None:
                 append_jsonl(output, record)
