@@ -23,8 +23,6 @@ that leaves it (the last row keeps the last motion's).
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from dataclasses import dataclass
 
@@ -32,7 +30,7 @@ import numpy as np
 
 from relotamp.geometry.se2 import FloatArray, wrap_angle
 from relotamp.plan.model import PUSH_KINDS, Plan
-from relotamp.plan.trajectory import CSV_HEADER, PlanSamples, sample_plan
+from relotamp.plan.trajectory import CSV_HEADER, PlanSamples, csv_text, sample_plan
 
 TIMED_CSV_HEADER = (*CSV_HEADER, "t", "v", "steering")
 """The timed CSV columns: the six of `CSV_HEADER` first, so old readers keep working."""
@@ -163,14 +161,7 @@ class TimedTrajectory:
 
     def to_csv(self) -> str:
         """CSV text with header `TIMED_CSV_HEADER` (m, rad, s, m/s; 1e-9 resolution)."""
-        buf = io.StringIO()
-        writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow(TIMED_CSV_HEADER)
-        for s, x, y, th, gear, name, t, v, st in self.rows():
-            writer.writerow(
-                (f"{s:.9f}", f"{x:.9f}", f"{y:.9f}", f"{th:.9f}", gear, name, f"{t:.9f}", f"{v:.9f}", f"{st:.9f}")
-            )
-        return buf.getvalue()
+        return csv_text(TIMED_CSV_HEADER, self.rows())
 
 
 def _check_limit(name: str, value: float) -> float:

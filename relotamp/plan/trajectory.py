@@ -102,12 +102,18 @@ class PlanSamples:
 
     def to_csv(self) -> str:
         """CSV text with header `s,x,y,theta,gear,pushing` (m, rad; 1e-9 resolution)."""
-        buf = io.StringIO()
-        writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow(CSV_HEADER)
-        for s, x, y, th, gear, name in self.rows():
-            writer.writerow((f"{s:.9f}", f"{x:.9f}", f"{y:.9f}", f"{th:.9f}", gear, name))
-        return buf.getvalue()
+        return csv_text(CSV_HEADER, self.rows())
+
+
+def csv_text(header: tuple[str, ...], rows) -> str:
+    """The trajectory CSV format: `header`, then each row with floats at 1e-9 (m, rad, s,
+    m/s) and other values (gear, the pushed object's name) as they are."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(header)
+    for row in rows:
+        writer.writerow([f"{v:.9f}" if isinstance(v, float) else v for v in row])
+    return buf.getvalue()
 
 
 class PlanTooLarge(ValueError):
