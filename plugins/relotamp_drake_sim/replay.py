@@ -4,12 +4,11 @@ code as `relotamp view`)."""
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from relotamp.errors import InputError
+from relotamp.files import write_text_atomic
 
 if TYPE_CHECKING:
     from relotamp.plan.model import Plan
@@ -65,16 +64,4 @@ def write_page(meshcat: Any, path: Path, title: str, overwrite: bool) -> Path:
     if path.exists() and not overwrite:
         raise InputError(f"{path} exists; pass --force to overwrite it")
     page = meshcat.StaticHtml().replace("<title>Drake MeshCat</title>", f"<title>{title}</title>", 1)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".relotamp-", suffix=".html", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(page)
-        umask = os.umask(0o022)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return write_text_atomic(path, page)

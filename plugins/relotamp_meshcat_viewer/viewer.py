@@ -13,14 +13,13 @@ from __future__ import annotations
 import html as html_lib
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from relotamp.errors import InputError
+from relotamp.files import write_text_atomic
 from relotamp.interfaces.viewer import Viewer
 
 if TYPE_CHECKING:
@@ -109,19 +108,7 @@ class MeshcatViewer(Viewer):
         meshcat = self._live if self._live is not None else self._new_meshcat(None)
         manifest = self._build(meshcat, task, plan)
         page = with_manifest(meshcat.StaticHtml(), manifest, title=f"relotamp · {task.name or 'task'}")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=".relotamp-", suffix=".html", dir=path.parent)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                fh.write(page)
-            umask = os.umask(0o022)
-            os.umask(umask)
-            os.chmod(tmp, 0o666 & ~umask)  # as an ordinary new file (mkstemp makes it private)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return path
+        return write_text_atomic(path, page)
 
     # ------------------------------------------------------------------ internals
     @staticmethod
