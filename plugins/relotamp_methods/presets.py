@@ -14,6 +14,7 @@ COMMON = {
     "options": {"hybrid-astar": {"max_expansions": 4000}},
 }
 
+
 #: the Drake-optimised methods add the DFS's forward check (docs/methods.md): their cheap
 #: prerelocations otherwise fill goals early that seal off other objects' goals
 #: (measured on boss-m10..m12); version 2 of both presets.  Version 3 of relopush-bo and 4
@@ -23,13 +24,12 @@ COMMON = {
 #: Versions 5 and 6 screen prerelocation problems that cannot succeed (the goal pushing pose
 #: blocked; failures remembered while nothing moves within their reach): same plans, fewer
 #: optimiser calls.
-OPTIMISED = {
-    **COMMON,
-    "options": {
-        **COMMON["options"],
-        "dfs": {"forward_check": True, "backjump": True, "prerelocation_screens": True},
-    },
-}
+def _optimised(**dfs_options) -> dict:
+    """COMMON with the DFS's forward check and backjumping, plus `dfs_options`."""
+    return {**COMMON, "options": {**COMMON["options"], "dfs": {"forward_check": True, "backjump": True, **dfs_options}}}
+
+
+OPTIMISED = _optimised(prerelocation_screens=True)
 
 PRESETS = [
     MethodPreset(
@@ -77,38 +77,29 @@ PRESETS = [
 ]
 
 
-def _optimised(**dfs_options) -> dict:
-    return {**COMMON, "options": {**COMMON["options"], "dfs": {"forward_check": True, "backjump": True, **dfs_options}}}
-
-
 #: older versions that the current components reproduce exactly, kept registered under
 #: their ids (`relotamp plan --method relopush-boss-v5`) so that a plan's or a ledger's
 #: method id can be planned again.  relopush-boss v1-v3 and relopush-bo v1-v2 predate the
 #: forward-check witnesses joining the candidate queue, which no option turns off.
 OLDER_PRESETS = [
     MethodPreset(
-        name="relopush-bo",
+        name=name,
         version=version,
         sequencer="dfs",
-        optimizer="drake-bo",
+        optimizer=optimizer,
         **options,
-        description=f"ReloPush-BO as of version {version} ({what})",
+        description=f"{label} as of version {version} ({what})",
+    )
+    for name, optimizer, label, versions in (
+        ("relopush-bo", "drake-bo", "ReloPush-BO", (3, 4)),
+        ("relopush-boss", "drake-boss", "ReloPush-BOSS", (4, 5)),
     )
     for version, options, what in (
-        (3, _optimised(backjump_past_learned=False), "backjumping stops at a culprit already learned"),
-        (4, _optimised(), "no prerelocation screens: the same plans as v5, more optimiser calls"),
-    )
-] + [
-    MethodPreset(
-        name="relopush-boss",
-        version=version,
-        sequencer="dfs",
-        optimizer="drake-boss",
-        **options,
-        description=f"ReloPush-BOSS as of version {version} ({what})",
-    )
-    for version, options, what in (
-        (4, _optimised(backjump_past_learned=False), "backjumping stops at a culprit already learned"),
-        (5, _optimised(), "no prerelocation screens: the same plans as v6, more optimiser calls"),
+        (versions[0], _optimised(backjump_past_learned=False), "backjumping stops at a culprit already learned"),
+        (
+            versions[1],
+            _optimised(),
+            f"no prerelocation screens: the same plans as v{versions[1] + 1}, more optimiser calls",
+        ),
     )
 ]
