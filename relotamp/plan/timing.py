@@ -30,7 +30,7 @@ import numpy as np
 
 from relotamp.geometry.se2 import FloatArray, wrap_angle
 from relotamp.plan.model import PUSH_KINDS, Plan
-from relotamp.plan.trajectory import CSV_HEADER, PlanSamples, csv_text, sample_plan
+from relotamp.plan.trajectory import CSV_HEADER, PlanSamples, csv_text, sample_plan, scalar_rows
 
 TIMED_CSV_HEADER = (*CSV_HEADER, "t", "v", "steering")
 """The timed CSV columns: the six of `CSV_HEADER` first, so old readers keep working."""
@@ -146,18 +146,8 @@ class TimedTrajectory:
 
     def rows(self):
         """(s, x, y, theta, gear, pushing, t, v, steering) tuples of Python scalars."""
-        for i in range(len(self)):
-            yield (
-                float(self.s[i]),
-                float(self.pose[i, 0]),
-                float(self.pose[i, 1]),
-                float(self.pose[i, 2]),
-                int(self.gear[i]),
-                str(self.pushing[i]),
-                float(self.t[i]),
-                float(self.v[i]),
-                float(self.steering[i]),
-            )
+        P = self.pose
+        return scalar_rows(self.s, P[:, 0], P[:, 1], P[:, 2], self.gear, self.pushing, self.t, self.v, self.steering)
 
     def to_csv(self) -> str:
         """CSV text with header `TIMED_CSV_HEADER` (m, rad, s, m/s; 1e-9 resolution)."""

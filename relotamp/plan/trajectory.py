@@ -90,19 +90,16 @@ class PlanSamples:
 
     def rows(self):
         """(s, x, y, theta, gear, pushing) tuples of Python scalars."""
-        for i in range(len(self)):
-            yield (
-                float(self.s[i]),
-                float(self.pose[i, 0]),
-                float(self.pose[i, 1]),
-                float(self.pose[i, 2]),
-                int(self.gear[i]),
-                str(self.pushing[i]),
-            )
+        return scalar_rows(self.s, self.pose[:, 0], self.pose[:, 1], self.pose[:, 2], self.gear, self.pushing)
 
     def to_csv(self) -> str:
         """CSV text with header `s,x,y,theta,gear,pushing` (m, rad; 1e-9 resolution)."""
         return csv_text(CSV_HEADER, self.rows())
+
+
+def scalar_rows(*columns: np.ndarray):
+    """Row tuples of Python scalars (float, int, str) from parallel columns."""
+    return zip(*(np.asarray(c).tolist() for c in columns), strict=True)
 
 
 def csv_text(header: tuple[str, ...], rows) -> str:
