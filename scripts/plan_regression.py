@@ -3,6 +3,8 @@ method and compare the plans (actions and lengths, never timings) with a recorde
 
     python scripts/plan_regression.py record regression.json   # before the change
     python scripts/plan_regression.py check regression.json    # after: exit 1 on any difference
+    python scripts/plan_regression.py check regression.json --as relopush-boss=relopush-boss-v6
+                       # a new preset version: check that the old id still plans as recorded
 
 Why a script and not a test: the list takes a few minutes of CPU, too long for the suite,
 and the reference must come from the code *before* a change, which a test cannot hold.
@@ -54,7 +56,8 @@ def fingerprint(result) -> dict:
     return out
 
 
-def run() -> dict[str, dict]:
+def run(ids: dict[str, str]) -> dict[str, dict]:
+    """Plan every task with every method (under `ids[method]` when given), keyed by name."""
     from relotamp.planner.planner import plan_task
     from relotamp.task.loader import load_task
 
@@ -65,7 +68,7 @@ def run() -> dict[str, dict]:
             if method == "plrs-push" and spec not in PLRS_TASKS:
                 continue
             t0 = time.process_time()
-            result = plan_task(task, method=method, budget=BUDGET, seed=0)
+            result = plan_task(task, method=ids.get(method, method), budget=BUDGET, seed=0)
             key = f"{spec} {method}"
             results[key] = fingerprint(result)
             print(f"{key}: {'ok' if result.success else 'no plan'} ({time.process_time() - t0:.1f} s CPU)", flush=True)
@@ -73,11 +76,16 @@ def run() -> dict[str, dict]:
 
 
 def main(argv: list[str]) -> int:
+    ids = {}
+    while len(argv) > 2 and argv[-2] == "--as" and "=" in argv[-1]:
+        name, method_id = argv[-1].split("=", 1)
+        ids[name] = method_id
+        argv = argv[:-2]
     if len(argv) != 2 or argv[0] not in ("record", "check"):
         print(__doc__)
         return 2
     mode, path = argv[0], Path(argv[1])
-    results = run()
+    results = run(ids)
     if mode == "record":
         path.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n", encoding="utf-8")
         print(f"recorded {len(results)} plans to {path}")

@@ -21,12 +21,14 @@ class _Queue(list):
     def __init__(self, items, placeable):
         super().__init__(items)
         self.placeable = set(placeable)
+        self.asked: list[set[int] | None] = []
 
-    def objects_with_candidates(self, witnesses=None):
+    def objects_with_candidates(self, witnesses=None, solve_only=None):
+        self.asked.append(None if solve_only is None else set(solve_only))
         return dict.fromkeys(self.placeable)
 
 
-def _toy_dfs(monkeypatch, n, cands, forward_check=False, backjump=False, blames=None):
+def _toy_dfs(monkeypatch, n, cands, forward_check=False, backjump=False, blames=None, **options):
     """Run the DFS on n abstract objects: `cands(done)` gives the candidate list of the state
     where the objects in `done` are at their goals; realising a candidate places its object.
     `blames(stranded, placed, known)`: the placed object the conflict analysis names (or
@@ -63,7 +65,7 @@ def _toy_dfs(monkeypatch, n, cands, forward_check=False, backjump=False, blames=
     monkeypatch.setattr(dfs, "realize", realize)
     monkeypatch.setattr(dfs, "PTGraph", lambda ctx, st: None)
     monkeypatch.setattr(dfs, "sealing_placement", sealing)
-    seq = dfs.DepthFirstSequencer(forward_check=forward_check, backjump=backjump)
+    seq = dfs.DepthFirstSequencer(forward_check=forward_check, backjump=backjump, **options)
     ctx = Ctx()
     out = seq.run(ctx)
     return out, ctx.stats, out.trace
@@ -102,6 +104,28 @@ def test_forward_check_still_searches_the_deferred_candidates(monkeypatch):
 
     out, _, seq = _toy_dfs(monkeypatch, 2, cands, forward_check=True)
     assert out.success and out.actions == ["place 0", "place 1"] and seq["deferred"] == 1
+
+
+def test_forward_check_without_recheck_asks_only_for_the_objects_it_protects(monkeypatch):
+    """recheck_unplaceable=False: after a candidate, the check solves only for the objects that
+    had a candidate before it; the search order is the same here (the deferral decision
+    looks at no other object)."""
+    queues = []
+
+    def cands(done):
+        queues.append(_seals_off(done))
+        return queues[-1]
+
+    full, _, full_trace = _toy_dfs(monkeypatch, 3, cands, forward_check=True)
+    assert all(asked is None for q in queues for asked in q.asked)
+    queues.clear()
+    out, _, trace = _toy_dfs(monkeypatch, 3, cands, forward_check=True, recheck_unplaceable=False)
+    assert out.actions == full.actions and trace == full_trace
+    root, *children = [q for q in queues if q.asked]
+    assert root.asked == [None]  # at the root every object is asked for
+    assert children and all(asked is not None for q in children for asked in q.asked)
+    # below the root, only objects that had a candidate at the parent are asked for
+    assert {0, 1, 2} >= set().union(*(a for q in children for a in q.asked))
 
 
 #: objects of the walled-in toy: the last one (W) is walled in by the fillers at the start

@@ -593,6 +593,30 @@ def test_objects_with_candidates_solves_only_route_less_objects_and_keeps_the_or
         ctx.prerelocation = saved
 
 
+def test_objects_with_candidates_solves_only_the_objects_asked_for(room):
+    """`solve_only` (the forward check of relopush-boss-v7): an object outside it is neither
+    solved nor reported, unless a route already gives it a candidate."""
+    from relotamp.planner.candidates import CandidateQueue
+
+    _, ctx = room
+    costs = {(0, 0): 3.0, (1, 0): None}  # object 0's (start face, goal face) problems
+    pending = [(1.0, problem(ctx, 0, 0)), (0.5, problem(ctx, 1, 0))]
+    fake = _FixedCosts(costs)
+    ctx.prerelocation, saved = fake, ctx.prerelocation
+    try:
+        queue = CandidateQueue(ctx, ctx.start_state, [], pending)
+        assert queue.objects_with_candidates(solve_only={1}) == {} and fake.asked == []
+        assert set(queue.objects_with_candidates(solve_only={0})) == {0} and fake.asked == [(1, 0), (0, 0)]
+        routed = CandidateQueue(ctx, ctx.start_state, [Candidate(0, 2, 2, 2.0)], pending)
+        assert set(routed.objects_with_candidates(solve_only=set())) == {0} and len(fake.asked) == 2
+        # the queue's order is that of a queue that solved nothing in the check
+        assert [c.sort_key() for c in queue] == [
+            c.sort_key() for c in CandidateQueue(ctx, ctx.start_state, [], pending)
+        ]
+    finally:
+        ctx.prerelocation = saved
+
+
 def test_a_prerelocation_witness_that_still_passes_the_exact_check_spares_the_solves(room):
     from relotamp.planner.candidates import CandidateQueue, carried_over, solve_prerelocation
 

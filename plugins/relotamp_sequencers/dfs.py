@@ -48,6 +48,13 @@ class DepthFirstSequencer(Sequencer):
     an earlier one is found; off, a dead end whose latest culprit is already learned learns
     nothing and does not jump.
 
+    `recheck_unplaceable` (on in every preset): the forward check after a realised
+    candidate also solves the prerelocations of objects that had no candidate before it, so
+    that one which gains a prerelocation there is protected further down.  Off, it solves
+    only for the objects it protects now (and an object that gains a route counts as
+    before): a cheaper check that protects less.  Nothing is pruned either way; the option
+    changes only which candidates are deferred (docs/methods.md has the measurement).
+
     `prerelocation_screens` (off in the paper): prerelocation problems that cannot succeed
     are not optimised (`relotamp.sequencing.PrerelocationScreens`: the goal pushing pose
     blocked, a failure remembered while nothing moved within its reach).  Both screens skip
@@ -63,6 +70,7 @@ class DepthFirstSequencer(Sequencer):
         backjump: bool = False,
         prerelocation_screens: bool = False,
         backjump_past_learned: bool = True,
+        recheck_unplaceable: bool = True,
     ):
         if max_candidates_per_depth is not None and max_candidates_per_depth < 1:
             raise ValueError("max_candidates_per_depth must be >= 1 or None")
@@ -71,6 +79,7 @@ class DepthFirstSequencer(Sequencer):
             ("backjump", backjump),
             ("prerelocation_screens", prerelocation_screens),
             ("backjump_past_learned", backjump_past_learned),
+            ("recheck_unplaceable", recheck_unplaceable),
         ):
             if not isinstance(value, bool):
                 raise ValueError(f"{name} must be true or false, got {value!r}")
@@ -79,6 +88,7 @@ class DepthFirstSequencer(Sequencer):
         self.backjump = backjump
         self.prerelocation_screens = prerelocation_screens
         self.backjump_past_learned = backjump_past_learned
+        self.recheck_unplaceable = recheck_unplaceable
 
     def run(self, ctx: PlanningContext) -> SearchOutcome:
         return _DepthFirstRun(self).run(ctx)
@@ -94,6 +104,7 @@ class _DepthFirstRun:
         self.backjump = options.backjump
         self.prerelocation_screens = options.prerelocation_screens
         self.backjump_past_learned = options.backjump_past_learned
+        self.recheck_unplaceable = options.recheck_unplaceable
 
     def run(self, ctx: PlanningContext) -> SearchOutcome:
         ctx.prerelocation_screens = PrerelocationScreens() if self.prerelocation_screens else None
@@ -169,7 +180,8 @@ class _DepthFirstRun:
         if self.forward_check and step.state.unarranged:
             with ctx.stats.phase("forward_check"):
                 child = candidates(ctx, step.state, PTGraph(ctx, step.state))
-                still = child.objects_with_candidates(placeable)
+                only = None if self.recheck_unplaceable else set(placeable)
+                still = child.objects_with_candidates(placeable, only)
             if (set(placeable) & set(step.state.unarranged)) - set(still):
                 self.deferred += 1
                 deferred.append((cand.obj, step, child, still))

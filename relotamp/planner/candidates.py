@@ -234,7 +234,9 @@ class CandidateQueue:
             elif cand is not None:
                 heapq.heappush(heap, (*_key(cand.cost, 0), cand.obj, cand.start_face, cand.goal_face, cand))
 
-    def objects_with_candidates(self, witnesses: dict[int, Candidate] | None = None) -> dict[int, Candidate]:
+    def objects_with_candidates(
+        self, witnesses: dict[int, Candidate] | None = None, solve_only: set[int] | None = None
+    ) -> dict[int, Candidate]:
         """A candidate for each object that has one: a route, else a prerelocation.
 
         `witnesses` (an object's candidate in a state before this one, e.g. the parent's)
@@ -243,7 +245,8 @@ class CandidateQueue:
         object's prerelocation problems are solved in the order of their bounds until one
         succeeds; each solved problem takes its place in the queue as in `_fill`, so the
         queue's order is unchanged.  Past the deadline an unsolved object counts, with no
-        candidate to show (None): unknown is not dead."""
+        candidate to show (None): unknown is not dead.  `solve_only`: prerelocations are
+        solved only for these objects; another object without a route is left out."""
         sh = self._shared
         ctx, state, heap = sh["ctx"], sh["state"], sh["heap"]
         have: dict[int, Candidate] = {}
@@ -252,8 +255,10 @@ class CandidateQueue:
                 have[c.obj] = c
         pending: dict[int, list[tuple]] = {}
         for entry in heap:
-            if not isinstance(entry[-1], Candidate) and entry[-1].obj not in have:
-                pending.setdefault(entry[-1].obj, []).append(entry)
+            obj = entry[-1].obj
+            if isinstance(entry[-1], Candidate) or obj in have or (solve_only is not None and obj not in solve_only):
+                continue
+            pending.setdefault(entry[-1].obj, []).append(entry)
         done: set[int] = set()  # ids of the pending entries solved here
         for obj in sorted(pending):
             w = (witnesses or {}).get(obj)
