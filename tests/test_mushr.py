@@ -11,6 +11,7 @@ from __future__ import annotations
 import asyncio
 import json
 import math
+import os
 import signal
 import subprocess
 import sys
@@ -303,6 +304,95 @@ def test_replan_after_a_nudged_block(two):
         assert dist < 0.03 and head < 0.1, (name, dist, head)
 
 
+def _hold_the_lock(seconds: float) -> None:
+    """Spend about `seconds` in single C calls that never release the interpreter lock
+    (as the optimiser's C++ or a large numpy call may)."""
+    t0 = time.perf_counter()
+    sum(range(100_000))
+    n = int(100_000 * seconds / max(time.perf_counter() - t0, 1e-6))
+    sum(range(n))
+
+
+def _replan_holding_the_lock(task, robot, objects, **options):
+    """The real re-plan, after a second in which this interpreter runs nothing else."""
+    from relotamp.replan import replan
+
+    _hold_the_lock(1.0)
+    return replan(task, robot, objects, **options)
+
+
+def _replan_that_dies(task, robot, objects, **options):
+    os._exit(9)
+
+
+def test_a_replan_that_holds_the_lock_does_not_starve_the_executor(two):
+    """In a thread of the executor this re-plan stalls the pose feed for a second and the
+    car stops on a stale pose; in the re-plan's child process the executor keeps reading
+    poses and feeding the mux throughout."""
+    task, plan, _ = two
+    report, record = _run(
+        task,
+        plan,
+        faults=[Timed(5.0, Nudge("b", 0.1, 0.0), True)],
+        object_feedback=True,
+        replanner=_replan_holding_the_lock,
+    )
+    assert report.completed, report.message
+    assert report.replans == 1
+    stamps = np.array([c[0] for c in record.commands])
+    # in a thread the command stream would stop for the whole second (2 s simulated);
+    # half of that leaves room for a busy machine's scheduling
+    assert np.diff(stamps).max() < 1.0
+
+
+def test_a_dead_replan_stops_the_car(two):
+    task, plan, _ = two
+    report, record = _run(
+        task, plan, faults=[Timed(5.0, Nudge("b", 0.1, 0.0), True)], object_feedback=True, replanner=_replan_that_dies
+    )
+    assert (report.outcome, report.reason) == ("stopped", "error"), report
+    assert "exit code 9" in report.message
+    moving = [c for c in record.commands if c[2] != 0.0]
+    assert moving and record.commands[-1][2] == 0.0
+
+
+def test_replan_process_reports_failures_and_ends_its_child(one):
+    from relotamp_mushr.replanning import ReplanFailed, ReplanProcess
+
+    from relotamp.replan import replan
+
+    ticks = []
+
+    async def tick():
+        ticks.append(time.monotonic())
+
+    async def outcome(target, *args):
+        async with ReplanProcess(target, *args) as job:
+            try:
+                return await job.wait(tick, 0.01)
+            except ReplanFailed as exc:
+                return exc
+
+    task = one[0]
+    assert asyncio.run(outcome(math.hypot, 3.0, 4.0)) == 5.0
+    expected = asyncio.run(outcome(replan, task, (0.6, 1.0, 0.0), {}))
+    assert expected.kind == "expected" and "no observed pose for object(s) a" in str(expected)
+    crash = asyncio.run(outcome(math.sqrt, -1.0))
+    assert crash.kind == "crash" and str(crash).startswith("ValueError") and "Traceback" in crash.detail
+    died = asyncio.run(outcome(os._exit, 3))
+    assert died.kind == "died" and "exit code 3" in str(died)
+
+    async def left_early():
+        async with ReplanProcess(time.sleep, 60) as job:
+            await asyncio.sleep(0.5)
+            assert job.running
+        return job
+
+    job = asyncio.run(left_early())
+    assert not job.running
+    assert ticks  # the caller's loop ran while the children planned
+
+
 def test_observed_task_marks_placed_objects(two):
     task, _, _ = two
     new, placed = observed_task(task, (0.6, 1.0, 0.0), {"a": (2.51, 1.0, 0.02), "b": (1.6, 3.2, 0.0)})
@@ -381,18 +471,54 @@ class _Exploding(Controller):
         return T()
 
 
+def _with_controller(name: str, factory) -> Registry:
+    fresh = Registry()
+    for entry in default_registry():
+        fresh.add(entry)
+    fresh.add(ComponentEntry("controller", name, factory, "", "tests", "tests", "0"))
+    return fresh
+
+
 def test_an_exception_stops_the_car(one):
     task, plan, _ = one
-    registry = default_registry()
-    fresh = Registry()
-    for entry in registry:
-        fresh.add(entry)
-    fresh.add(ComponentEntry("controller", "exploding", _Exploding, "", "tests", "tests", "0"))
-    report, record = _run(task, plan, controller="exploding", registry=fresh)
+    report, record = _run(task, plan, controller="exploding", registry=_with_controller("exploding", _Exploding))
     assert (report.outcome, report.reason) == ("stopped", "error") and "ZeroDivisionError" in report.message
     moving = [c for c in record.commands if c[2] != 0.0]
     assert moving and record.commands[-1][2] == 0.0
     assert record.stop_time(moving[-1][0]) - moving[-1][0] <= 0.2
+
+
+class _Stalling(Controller):
+    """Pure pursuit whose tracker blocks the executor's loop once, for 0.15 s of wall time
+    (0.3 s of the executor's clock at 2x), as a busy machine may."""
+
+    def start(self, trajectory, limits):
+        inner = create_controller("pure-pursuit").start(trajectory, limits)
+
+        class T(Tracker):
+            n = 0
+
+            def command(self, t, state):
+                T.n += 1
+                if T.n == 40:
+                    time.sleep(0.15)
+                return inner.command(t, state)
+
+            finished = property(lambda self: inner.finished)
+            cross_track_error = property(lambda self: inner.cross_track_error)
+
+        return T()
+
+
+def test_a_stall_of_the_executor_is_not_a_stale_pose(one):
+    """The poses kept arriving while the executor's loop was blocked: they wait in the
+    socket, and the stale-pose check reads them before judging (a silent pose source is
+    still a stop: test_stop_after_the_pose_goes_stale)."""
+    task, plan, _ = one
+    report, record = _run(task, plan, controller="stalling", registry=_with_controller("stalling", _Stalling))
+    assert report.completed, report.message
+    stamps = np.array([c[0] for c in record.commands])
+    assert np.diff(stamps).max() > 0.25  # the stall happened (simulated seconds)
 
 
 def test_room_bounds_measure_the_footprint(one):

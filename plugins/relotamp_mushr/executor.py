@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+from collections.abc import Callable
 from dataclasses import fields
 from typing import Any
 
@@ -18,7 +19,13 @@ class MushrExecutor(Executor):
     """Tracks a plan on a MuSHR car through rosbridge, closed loop on a pose topic, safe
     by default (docs/execution.md).  Options: the fields of `ExecConfig`."""
 
-    def __init__(self, registry: Any = None, progress: Progress | None = None, **options: Any):
+    def __init__(
+        self,
+        registry: Any = None,
+        progress: Progress | None = None,
+        replanner: Callable[..., tuple[Task, Plan]] | None = None,
+        **options: Any,
+    ):
         names = {f.name for f in fields(ExecConfig)}
         unknown = sorted(set(options) - names)
         if unknown:
@@ -28,6 +35,9 @@ class MushrExecutor(Executor):
         self.config = ExecConfig(**options)
         self.registry = registry
         self.progress = progress
+        #: the re-plan (default `relotamp.replan.replan`, with its signature); it runs in a
+        #: spawned child, so it must be a module-level function (picklable by name)
+        self.replanner = replanner
 
     def _controller(self):
         from relotamp.plan.tracking import create_controller
@@ -47,7 +57,9 @@ class MushrExecutor(Executor):
         if not report.ok:
             raise InputError(f"the verifier rejects this plan for this task, so it is not executed: {report.summary()}")
         controller = self._controller()
-        return asyncio.run(Run(task, plan, self.config, controller, self.progress).execute())
+        run = Run(task, plan, self.config, controller, self.progress)
+        run.replanner = self.replanner
+        return asyncio.run(run.execute())
 
     def execute(self, task: Task, plan: Plan) -> bool:
         return self.run(task, plan).completed

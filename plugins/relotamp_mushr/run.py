@@ -11,7 +11,6 @@ raises `Halt`, which the `finally` turns into the stop.
 from __future__ import annotations
 
 import asyncio
-import concurrent.futures
 import contextlib
 import math
 import re
@@ -24,7 +23,6 @@ from typing import Any
 
 import numpy as np
 
-from relotamp.errors import RelotampError
 from relotamp.interfaces.controller import CarState, Controller, DriveCommand
 from relotamp.interfaces.executor import ExecutionReport
 from relotamp.plan.model import Plan
@@ -35,6 +33,7 @@ from relotamp_mushr.config import ExecConfig
 from relotamp_mushr.feed import Clock, PoseTrack
 from relotamp_mushr.legs import Leg, split_legs
 from relotamp_mushr.record import RunRecord
+from relotamp_mushr.replanning import ReplanFailed, ReplanProcess
 from relotamp_mushr.safety import Halt, RoomBounds, pose_text, start_error
 
 Progress = Callable[[dict[str, Any]], None]
@@ -75,6 +74,9 @@ class Run:
         self.topics_checked = ""
         self._interrupted = False
         self._seq = 0
+        #: the re-plan function (module level: it runs in a spawned child); None is
+        #: `relotamp.replan.replan`
+        self.replanner: Callable[..., tuple[Task, Plan]] | None = None
 
     # -- the whole run -----------------------------------------------------------------
     async def execute(self) -> ExecutionReport:
@@ -187,10 +189,14 @@ class Run:
         self.topics_checked = f"{cmd} is {topics[cmd] or 'listed'}"
 
     async def _wait(self, seconds: float) -> None:
-        """Sleep `seconds` of executor time, watching Ctrl-C and the link."""
+        """Sleep `seconds` of executor time, watching Ctrl-C and the link; once the
+        command topic is advertised (a pre-flight after a re-plan), feeding the mux zero
+        speed so that the car is held at rest rather than left to the mux's timeout."""
         end = self.clock.now() + seconds
         while (left := end - self.clock.now()) > 0:
             self._check_alive()
+            if self._advertised:
+                await self._send(DriveCommand(0.0, self.stats.last.steering), self.clock.now())
             await asyncio.sleep(min(left, self.period) / self.clock.scale)
         self._check_alive()
 
@@ -227,7 +233,7 @@ class Run:
                 f"pose stamps advance {ratio:.2f} times as fast as this executor's clock (--time-scale "
                 f"{cfg.time_scale:g}); against mushr-sim --speedup X, pass --time-scale X",
             )
-        self._check_stale(now)
+        now = await self._fresh_now()
         observed = self.car.last.pose
         planned = np.array(plan.robot_start.as_tuple())
         dist, head = start_error(observed, planned)
@@ -244,6 +250,18 @@ class Run:
             off = self._objects_off(expected, now)
             if off:
                 raise Halt(self._outcome(), "objects", f"before the start: {off}")
+
+    async def _fresh_now(self) -> float:
+        """The stale-pose check on what has arrived, not only on what was read: a pose
+        that looks too old is judged again after the reader has caught up with the
+        socket (after a stall of this process, poses wait unread).  The time of the check."""
+        now = self.clock.now()
+        if self.car.age(now) > self.config.pose_timeout:
+            await self.client.catch_up()
+            self._check_alive()
+            now = self.clock.now()
+            self._check_stale(now)
+        return now
 
     def _check_stale(self, now: float) -> None:
         age = self.car.age(now)
@@ -311,9 +329,8 @@ class Run:
         tick = t0
         while True:
             await asyncio.sleep(0)  # let the reader take the poses that arrived with the tick
-            now = self.clock.now()
             self._check_alive()
-            self._check_stale(now)
+            now = await self._fresh_now()
             pose = self.car.last.pose
             self.bounds.check(pose, "stopped" if self.stats.moving else "refused")
             state = self._predicted(now)
@@ -400,50 +417,42 @@ class Run:
             tick = await self._next_tick(tick)
 
     async def _replan(self, off: str, task: Task, plan: Plan) -> tuple[Task, Plan]:
-        """Stop, plan the rest from the observed state (in a thread), verify, go on."""
-        from relotamp.replan import ReplanError, replan
+        """Stop, plan the rest from the observed state (in a child process, so the
+        planner cannot starve this loop), verify, go on."""
+        from relotamp.replan import replan
 
         cfg = self.config
         await self._hold(cfg.stop_duration)
-        now = self.clock.now()
-        self._check_stale(now)
+        now = await self._fresh_now()
         robot = tuple(float(v) for v in self.car.last.pose)
         objects = {n: tuple(float(v) for v in tr.last.pose) for n, tr in self.objects.items()}
         self.record.write("event", t=now, what="replan", message=off, robot=robot, objects=objects)
         budget = cfg.replan_budget if cfg.replan_budget is not None else self.task.planner.budget
-        done: concurrent.futures.Future = concurrent.futures.Future()
-
-        def plan_rest() -> None:
-            try:
-                done.set_result(
-                    replan(
-                        self.task,
-                        robot,
-                        objects,
-                        method=re.sub(r"-v\d+$", "", plan.meta.method),  # the preset id names its version
-                        budget=budget,
-                        position_tol=cfg.object_position_tol,
-                        heading_tol=cfg.object_heading_tol,
-                    )
-                )
-            except BaseException as exc:  # handed to the run, which stops the car
-                done.set_exception(exc)
-
-        # a daemon thread: on Ctrl-C the run stops at once instead of waiting for the planner
-        threading.Thread(target=plan_rest, name="replan", daemon=True).start()
-        planning = asyncio.wrap_future(done)
+        options = {
+            "method": re.sub(r"-v\d+$", "", plan.meta.method),  # the preset id names its version
+            "budget": budget,
+            "position_tol": cfg.object_position_tol,
+            "heading_tol": cfg.object_heading_tol,
+        }
+        target = self.replanner or replan
         try:
-            while not planning.done():  # the car is held at rest while the planner runs
-                try:
-                    await asyncio.wait_for(asyncio.shield(planning), timeout=self.period / self.clock.scale)
-                except TimeoutError:
-                    self._check_alive()
-                    await self._send(DriveCommand(0.0, self.stats.last.steering), self.clock.now())
-            new_task, new_plan = planning.result()
-        except (ReplanError, RelotampError) as exc:
+            # the car is held at rest, the link and the pose watched, while the child plans
+            async with ReplanProcess(target, self.task, robot, objects, **options) as job:
+                new_task, new_plan = await job.wait(self._hold_tick, self.period / self.clock.scale)
+        except ReplanFailed as exc:
+            if exc.kind != "expected":  # a bug or a dead planner: stopped like any error
+                self.record.write("event", t=self.clock.now(), what="replan-error", message=str(exc), detail=exc.detail)
+                raise Halt("stopped", "error", f"{off}; internal error while re-planning: {exc}") from None
             raise Halt("stopped", "replan-failed", f"{off}; re-planning failed: {exc}") from None
         self.record.write("event", t=self.clock.now(), what="replanned", message=f"{len(new_plan.actions)} actions")
         return new_task, new_plan
+
+    async def _hold_tick(self) -> None:
+        """One tick at rest: the checks of a moving tick that apply to a car at rest, then
+        a zero-speed command (the mux stays fed, the car stays put)."""
+        self._check_alive()
+        now = await self._fresh_now()
+        await self._send(DriveCommand(0.0, self.stats.last.steering), now)
 
     # -- the one stop ---------------------------------------------------------------------------
     async def _stop(self) -> None:

@@ -18,6 +18,7 @@ import asyncio
 import contextlib
 import itertools
 import json
+import select
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -74,6 +75,8 @@ class RosbridgeClient:
         self._advertised: dict[str, str] = {}
         self._pending: dict[str, asyncio.Future] = {}
         self._closing = False
+        #: messages dispatched so far (`catch_up` watches it)
+        self.received = 0
 
     async def __aenter__(self) -> RosbridgeClient:
         await self.connect()
@@ -142,6 +145,7 @@ class RosbridgeClient:
             self._mark_lost(f"reader failed: {type(exc).__name__}: {exc}")
 
     def _dispatch(self, raw: str | bytes) -> None:
+        self.received += 1
         try:
             data = json.loads(raw)
         except ValueError:
@@ -169,6 +173,32 @@ class RosbridgeClient:
                     fut.set_result(data.get("values") or {})
                 else:
                     fut.set_exception(LinkError(f"service {data.get('service')} failed: {data.get('values')}"))
+
+    async def catch_up(self, max_turns: int = 64) -> None:
+        """Let the reader dispatch what has already arrived.
+
+        After a stall of this process (the OS gave the CPU to others, a long computation)
+        messages wait in the socket and in websockets' queue, and a check made at once
+        would judge the poses by what was read, not by what arrived.  Yields to the loop
+        until, for three turns running, the socket has no unread bytes and nothing new was
+        dispatched (a read, its frames, the reader's turn); at most `max_turns` turns."""
+        fd = self._socket_fd()
+        quiet = 0
+        for _ in range(max_turns):
+            before = self.received
+            await asyncio.sleep(0)
+            pending = fd is not None and bool(select.select([fd], [], [], 0)[0])
+            quiet = quiet + 1 if self.received == before and not pending else 0
+            if quiet >= 3 or not self.connected:
+                return
+
+    def _socket_fd(self) -> int | None:
+        transport = getattr(self._ws, "transport", None)
+        sock = transport.get_extra_info("socket") if transport is not None else None
+        try:
+            return sock.fileno() if sock is not None else None
+        except (OSError, ValueError):
+            return None
 
     async def close(self) -> None:
         """Unadvertise and unsubscribe what this client opened, then close (idempotent)."""
