@@ -24,21 +24,24 @@ from relotamp.errors import InputError, Issue, TaskFileError
 from relotamp.inputs import path_exists, read_text_input
 from relotamp.task.checks import task_issues
 from relotamp.task.model import Task
+from relotamp.task.yaml_fast import Decline, LineDict, LineList
+from relotamp.task.yaml_fast import load as load_fast
 from relotamp.validation_messages import field_loc, issue_from_error
 
 NATIVE_SUFFIXES = (".yaml", ".yml", ".json")
 
 
 def _line_of(doc: Any, loc: tuple[Any, ...]) -> int | None:
-    """1-based line of the deepest node of `loc` found in a ruamel document."""
+    """1-based line of the deepest node of `loc` found in a document read with lines
+    (ruamel's, or `yaml_fast`'s: both answer `lc.key(k)` and `lc.item(i)`)."""
     line = None
     node = doc
     for part in loc:
         try:
-            if isinstance(node, CommentedMap) and part in node:
+            if isinstance(node, CommentedMap | LineDict) and part in node:
                 line = node.lc.key(part)[0] + 1
                 node = node[part]
-            elif isinstance(node, CommentedSeq) and isinstance(part, int) and 0 <= part < len(node):
+            elif isinstance(node, CommentedSeq | LineList) and isinstance(part, int) and 0 <= part < len(node):
                 line = node.lc.item(part)[0] + 1
                 node = node[part]
             else:
@@ -252,7 +255,19 @@ MAX_INT_DIGITS = 30
 
 def parse_document(text: str, source: str) -> Any:
     """Parse YAML or JSON text (JSON is read as YAML 1.2, which keeps line numbers).
-    Aliases, size with aliases expanded and nesting depth are limited (`relotamp.limits`)."""
+    Aliases, size with aliases expanded and nesting depth are limited (`relotamp.limits`).
+
+    The common document is read by libyaml (`yaml_fast`, about 30 times faster); whatever
+    it declines (errors, limits, rare YAML) is read by ruamel, which words the errors."""
+    try:
+        return load_fast(text)
+    except Decline:
+        pass
+    return parse_document_ruamel(text, source)
+
+
+def parse_document_ruamel(text: str, source: str) -> Any:
+    """`parse_document` by ruamel.yaml alone (the reference reader)."""
     lim = limits.current()
     yaml = YAML(typ="rt")
     yaml.max_depth = lim.max_depth
