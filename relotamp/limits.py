@@ -28,8 +28,8 @@ ENV_LIMITS = "RELOTAMP_LIMITS"
 class Limits:
     """Every limit on input, with its default (see docs/task-files.md, "Limits")."""
 
-    #: size of a task file (YAML, JSON, ReloPush), bytes (YAML is read in pure Python: 8 MiB
-    #: of it take about 10 s)
+    #: size of a task file (YAML, JSON, ReloPush), bytes (YAML that the libyaml fast path
+    #: declines is read by ruamel in pure Python: 8 MiB of it take about 10 s)
     max_file_bytes: int = 8 * 1024 * 1024
     #: size of a plan file, bytes (JSON; a plan with every optimiser record can be large)
     max_plan_file_bytes: int = 64 * 1024 * 1024

@@ -356,6 +356,43 @@ def test_a_dead_replan_stops_the_car(two):
     assert moving and record.commands[-1][2] == 0.0
 
 
+def _replan_that_takes_long(task, robot, objects, **options):
+    time.sleep(60)
+
+
+def _replan_children() -> list[int]:
+    """Processes running the re-plan's child module (from /proc: Linux)."""
+    found = []
+    for proc in Path("/proc").iterdir():
+        try:
+            if proc.name.isdigit() and b"relotamp_mushr.replanning" in (proc / "cmdline").read_bytes():
+                found.append(int(proc.name))
+        except OSError:
+            continue
+    return found
+
+
+def test_a_fault_during_a_replan_stops_the_car_and_ends_the_planner(two, tmp_path):
+    """The pose goes stale while the planner works: the run stops on it at once, and the
+    planning child does not outlive the run."""
+    task, plan, _ = two
+    before = set(_replan_children())
+    report, record = _run(
+        task,
+        plan,
+        faults=[Timed(5.0, Nudge("b", 0.1, 0.0), True), Timed(9.0, StalePose(), True)],
+        object_feedback=True,
+        replanner=_replan_that_takes_long,
+        record=tmp_path / "run.jsonl",
+    )
+    assert (report.outcome, report.reason) == ("stopped", "stale-pose"), report
+    events = [e["what"] for e in read_record(tmp_path / "run.jsonl") if e["type"] == "event"]
+    assert "replan" in events and "replanned" not in events  # stopped mid re-plan
+    assert report.time < 15.0  # at once, not after the planner's 60 s
+    assert record.commands[-1][2] == 0.0
+    assert set(_replan_children()) <= before
+
+
 def test_replan_process_reports_failures_and_ends_its_child(one):
     from relotamp_mushr.replanning import ReplanFailed, ReplanProcess
 

@@ -168,3 +168,23 @@ def test_2000_objects_with_an_error_keep_its_line(tmp_path):
     text = str(err.value)
     assert "objects overlap" in text and "o1499" in text and "o1500" in text
     assert f"n2000.yaml:{5 + 1500}:" in text or f"n2000.yaml:{5 + 1499}:" in text, text
+
+
+def _outcome(path):
+    try:
+        return load_task(path).model_dump_json()
+    except Exception as exc:  # noqa: BLE001 - the message is what is compared
+        return f"{type(exc).__name__}: {exc}"
+
+
+def test_messages_are_those_of_ruamel_on_the_corpus(monkeypatch):
+    """Every task file of the corpus gives the same task or the same error message, line
+    numbers included, as when ruamel reads it alone."""
+    from relotamp.task import loader
+
+    files = sorted((DATA / "malformed").rglob("*.yaml")) + sorted((DATA / "malformed").rglob("*.json"))
+    files += sorted((DATA / "rooms").glob("*.yaml")) + sorted((EXAMPLES / "tasks").glob("*.yaml"))
+    fast = {p: _outcome(p) for p in files}
+    monkeypatch.setattr(loader, "parse_document", loader.parse_document_ruamel)
+    for p in files:
+        assert _outcome(p) == fast[p], p
