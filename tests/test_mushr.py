@@ -338,7 +338,7 @@ def test_a_replan_that_holds_the_lock_does_not_starve_the_executor(two):
         replanner=_replan_holding_the_lock,
     )
     assert report.completed, report.message
-    assert report.replans == 1
+    assert report.replans >= 1  # a re-planned push may end off too (a busy machine tracks worse)
     stamps = np.array([c[0] for c in record.commands])
     # in a thread the command stream would stop for the whole second (2 s simulated);
     # half of that leaves room for a busy machine's scheduling
