@@ -1,8 +1,10 @@
-"""Writing a file a user reads, so that a failure leaves the old file or nothing."""
+"""Files a user reads: written so that a failure leaves the old file or nothing, and named
+readably after the task they come from."""
 
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -24,3 +26,19 @@ def write_text_atomic(path: Path, text: str) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def readable_stem(source: str | Path) -> str:
+    """A short file-name stem for a task source: 'scenario:boss-m10-v1#3' -> 'boss-m10-v1_3',
+    '../data/data_4o.txt#2' -> 'data_4o_2', 'tasks/three_blocks.yaml' -> 'three_blocks'."""
+    text = str(source)
+    text, _, index = text.rpartition("#") if "#" in text else (text, "", "")
+    scheme, sep, rest = text.partition(":")
+    if sep and re.fullmatch(r"[a-z][a-z0-9_-]+", scheme) and not rest.startswith("//"):
+        text = rest
+    stem = Path(text.rstrip("/")).name
+    for suffix in (".yaml", ".yml", ".json", ".txt", ".jsonl"):
+        if stem.lower().endswith(suffix):
+            stem = stem[: -len(suffix)]
+    stem = re.sub(r"[^A-Za-z0-9._-]+", "_", stem).strip("._") or "task"
+    return f"{stem}_{index}" if index else stem

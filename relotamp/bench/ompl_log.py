@@ -39,9 +39,11 @@ RUN_PROPERTIES: tuple[tuple[str, Any], ...] = (
 
 
 def log_name(scenario: str) -> str:
-    """A file and experiment name for a scenario: one token of [A-Za-z0-9._-]."""
-    name = re.sub(r"[^A-Za-z0-9._-]+", "_", scenario).strip("._") or "scenario"
-    return name
+    """A file and experiment name for a scenario: one token of [A-Za-z0-9._-], a path's file
+    stem rather than the whole path ('../shared/x/data_4o.txt' -> 'data_4o')."""
+    from relotamp.files import readable_stem
+
+    return readable_stem(scenario)
 
 
 def _value(v: Any) -> str:

@@ -22,13 +22,16 @@ from relotamp.cli import (
     task_commands,
     view_commands,
 )
+from relotamp.cli.conventions import CONTEXT_SETTINGS, Command, Group
 
 app = typer.Typer(
     name="relotamp",
     help="Plan, verify, view and execute rearrangement by a car-like pushing robot (ReloPush-BOSS).",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,  # --install-completion / --show-completion (bash, zsh, fish, PowerShell)
     pretty_exceptions_enable=False,
+    context_settings=CONTEXT_SETTINGS,
+    cls=Group,
 )
 
 
@@ -59,24 +62,24 @@ def main(
     warnings.showwarning = _show_warning
 
 
-app.command("validate")(task_commands.validate)
-app.command("schema")(task_commands.schema)
-app.command("import-relopush")(task_commands.import_relopush)
-app.command("plugins")(plugin_commands.plugins)
-app.command("plan")(plan_commands.plan)
-app.command("methods")(plan_commands.methods)
-app.command("verify")(plan_file_commands.verify)
-app.command("export")(plan_file_commands.export)
-app.command("simulate")(simulate_commands.simulate)
-app.command("bench-sim")(simulate_commands.bench_sim)
-app.command("view")(view_commands.view)
-app.command("draw")(view_commands.draw)
-app.command("bench")(bench_suite_commands.bench)
-app.command("bench-plan")(bench_commands.bench_plan)
-app.command("bench-primitives")(bench_commands.bench_primitives)
-app.command("bench-graph")(bench_commands.bench_graph)
-app.command("report")(report_commands.report)
+app.command("validate", cls=Command)(task_commands.validate)
+app.command("schema", cls=Command)(task_commands.schema)
+app.command("import-relopush", cls=Command)(task_commands.import_relopush)
+app.command("plugins", cls=Command)(plugin_commands.plugins)
+app.command("plan", cls=Command)(plan_commands.plan)
+app.command("methods", cls=Command)(plan_commands.methods)
+app.command("verify", cls=Command)(plan_file_commands.verify)
+app.command("export", cls=Command)(plan_file_commands.export)
+app.command("simulate", cls=Command)(simulate_commands.simulate)
+app.command("bench-sim", cls=Command)(simulate_commands.bench_sim)
+app.command("view", cls=Command)(view_commands.view)
+app.command("draw", cls=Command)(view_commands.draw)
+app.command("bench", cls=Command)(bench_suite_commands.bench)
+app.command("bench-plan", cls=Command)(bench_commands.bench_plan)
+app.command("bench-primitives", cls=Command)(bench_commands.bench_primitives)
+app.command("bench-graph", cls=Command)(bench_commands.bench_graph)
+app.command("report", cls=Command)(report_commands.report)
 app.add_typer(scenario_commands.app, name="scenarios")
-app.command("bench-claims")(claims_commands.bench_claims)
-app.command("execute")(execute_commands.execute)
-app.command("mushr-sim")(mushr_sim_commands.mushr_sim)
+app.command("bench-claims", cls=Command)(claims_commands.bench_claims)
+app.command("execute", cls=Command)(execute_commands.execute)
+app.command("mushr-sim", cls=Command)(mushr_sim_commands.mushr_sim)

@@ -10,6 +10,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
+from relotamp.cli.conventions import CONTEXT_SETTINGS, Command, Group
 from relotamp.cli.common import Outputs, check_output_path, err, out, progress_bar, reports_errors
 from relotamp.errors import InputError, TaskFileError
 
@@ -19,6 +20,8 @@ app = typer.Typer(
     "generate new rooms.",
     invoke_without_command=True,
     no_args_is_help=False,
+    cls=Group,
+    context_settings=CONTEXT_SETTINGS,
 )
 
 
@@ -30,7 +33,7 @@ def scenarios(ctx: typer.Context) -> None:
         list_command()
 
 
-@app.command("list")
+@app.command("list", cls=Command)
 @reports_errors
 def list_command() -> None:
     """List the registered scenarios: name, objects m, instances, description."""
@@ -46,7 +49,7 @@ def list_command() -> None:
     out.print(table)
 
 
-@app.command("draw")
+@app.command("draw", cls=Command)
 @reports_errors
 def draw_command(
     name: str = typer.Argument(..., help="scenario name, ReloPush .txt file, or folder of task files"),
@@ -81,7 +84,7 @@ def draw_command(
     out.print(f"figure written to {output}", markup=False, highlight=False)
 
 
-@app.command("export")
+@app.command("export", cls=Command)
 @reports_errors
 def export_command(
     name: str = typer.Argument(..., help="scenario name, ReloPush .txt file, or folder of task files"),
@@ -127,7 +130,7 @@ def export_command(
         raise typer.Exit(2)
 
 
-@app.command("generate")
+@app.command("generate", cls=Command)
 @reports_errors
 def generate_command(
     objects: int = typer.Option(..., "--objects", "-m", help="objects per room (m)"),
