@@ -248,6 +248,23 @@ def plan_summary_doc(
     )
 
 
+def task_summary_doc(source: str, task: Any | None, error: str | None, notes: list[str]) -> TaskSummaryDoc:
+    """One task of `validate --json`: its summary, or why it is invalid."""
+    if task is None:
+        return TaskSummaryDoc(source=source, valid=False, error=error, warnings=notes)
+    return TaskSummaryDoc(
+        source=source,
+        valid=True,
+        name=task.name or None,
+        n_objects=len(task.objects),
+        workspace=[task.workspace.width, task.workspace.height],
+        method=task.planner.method,
+        budget=task.planner.budget,
+        seed=task.planner.seed,
+        warnings=notes,
+    )
+
+
 def methods_doc(registry: Any) -> MethodsDoc:
     """Every method preset of `registry`, the latest versions first (as `relotamp methods` lists them)."""
     latest, older = [], []

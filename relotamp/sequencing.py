@@ -32,8 +32,10 @@ from relotamp.interfaces.state import WorldState
 from relotamp.planner.candidates import Candidate, CandidateQueue, candidates
 from relotamp.planner.conflicts import sealing_placement
 from relotamp.planner.prerelocation_screens import PrerelocationScreens
+from relotamp.planner.progress import progress_of
 from relotamp.planner.ptgraph import GraphPath, PTGraph
-from relotamp.planner.realisation import Step, realize
+from relotamp.planner.realisation import Step
+from relotamp.planner.realisation import realize as _realize
 
 __all__ = [
     "Candidate",
@@ -49,3 +51,11 @@ __all__ = [
     "realize",
     "sealing_placement",
 ]
+
+
+def realize(ctx: PlanningContext, state: WorldState, cand: Candidate) -> tuple[Step | None, str]:
+    """Plan every action of a candidate, or say why it cannot be done (and count the step
+    in the run's progress, which `relotamp plan` shows while it searches)."""
+    step, why = _realize(ctx, state, cand)
+    progress_of(ctx).note(state, step)
+    return step, why

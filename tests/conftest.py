@@ -50,3 +50,10 @@ def clearances_ok(task, gap: float, wall: float, robot_gap: float | None = None)
             return False
         placed.append(robot)
     return bool(polygons_inside_rect(np.concatenate(placed), task.workspace.bounds, wall).all())
+
+
+@pytest.fixture(autouse=True)
+def _own_working_directory(tmp_path_factory, monkeypatch):
+    """Every test runs in a fresh working directory, so a command that writes a default
+    output (`relotamp plan TASK` writes TASK.plan.json) never litters the checkout."""
+    monkeypatch.chdir(tmp_path_factory.mktemp("cwd"))

@@ -9,7 +9,10 @@ from rich.markup import escape
 from rich.table import Table
 
 from relotamp.cli.common import Outputs, check_budget, err, out, reports_errors
+from relotamp.cli.conventions import check_seed, emit_json
+from relotamp.cli.plan_progress import PlanProgress
 from relotamp.errors import InputError
+from relotamp.files import readable_stem
 
 
 def parse_options(items: list[str]) -> dict[str, dict]:
@@ -36,8 +39,14 @@ def plan(
         "--budget-clock",
         help="what --budget measures: 'wall' time, or 'cpu' time of the process (the same plan on a busy machine)",
     ),
-    seed: int | None = typer.Option(None, "--seed", help="random seed"),
-    output: Path | None = typer.Option(None, "-o", "--output", help="write the plan (JSON)"),
+    seed: int | None = typer.Option(None, "--seed", help="random seed (a non-negative integer)"),
+    output: Path | None = typer.Option(
+        None, "-o", "--output", help="write the plan (JSON); default TASK.plan.json in the current folder"
+    ),
+    no_output: bool = typer.Option(False, "--no-output", help="keep no plan file (only the summary)"),
+    as_json: bool = typer.Option(
+        False, "--json", help="print the summary as one JSON document (schemas/plan-summary.schema.json)"
+    ),
     trajectory: Path | None = typer.Option(
         None, "--trajectory", help="write the timed robot trajectory (CSV: s,x,y,theta,gear,pushing,t,v,steering)"
     ),
@@ -60,7 +69,9 @@ def plan(
 
     Every output is checked before planning and written only at the end, atomically: the
     plan's outputs (-o, --trajectory, --html) only for a verified plan, --records and
-    --profile also when no plan was found."""
+    --profile also when no plan was found.  Without -o the plan goes to TASK.plan.json
+    (TASK.plan-2.json, … if that exists), and the command says where."""
+    from relotamp.json_outputs import plan_summary_doc
     from relotamp.plan.io import plan_json
     from relotamp.plan.trajectory import trajectory_csv
     from relotamp.planner.planner import plan_task
@@ -68,6 +79,12 @@ def plan(
     from relotamp.task.loader import load_task
 
     check_budget(budget, budget_clock)
+    check_seed(seed)
+    if no_output and output is not None:
+        raise InputError("give -o FILE or --no-output, not both")
+    if output is None and not no_output:
+        output = default_plan_path(task_file)
+    human = err if as_json else out
     outputs = Outputs(force)
     flags = (
         (output, "-o"),
@@ -100,8 +117,9 @@ def plan(
 
         profiler = cProfile.Profile()
     with outputs:
-        with err.status(f"planning {escape(task.name or task_file)} …", spinner="dots"):
-            kwargs = {"components": components, "options": options, "budget_clock": budget_clock}
+        the_budget = task.planner.budget if budget is None else budget
+        with PlanProgress(task.name or readable_stem(task_file), the_budget) as watch:
+            kwargs = {"components": components, "options": options, "budget_clock": budget_clock, "progress": watch}
             result = _profiled(profiler, plan_task, task, method=method, budget=budget, seed=seed, **kwargs)
         profile_file = None
         if profiler is not None:
@@ -116,14 +134,17 @@ def plan(
             err.print(f"[bold red]no plan:[/] {escape(result.message)}", highlight=False)
             if result.verification is not None and not result.verification.ok:
                 err.print(result.verification.format(), markup=False, highlight=False)
-            _print_profile(profile, profile_file)
+            _print_profile(profile, profile_file, human)
             outputs.commit()
-            _print_records(records, result)
+            _print_records(records, result, human)
+            if as_json:
+                written = {"records": str(records)} if records is not None else {}
+                emit_json(plan_summary_doc(result, task, task_file, budget, written))
             raise typer.Exit(1)
         p = result.plan
-        out.print(summary_table(p, result))
-        out.print(phase_table(p))
-        _print_profile(profile, profile_file)
+        human.print(summary_table(p, result))
+        human.print(phase_table(p))
+        _print_profile(profile, profile_file, human)
         if output is not None:
             outputs.write_text(output, plan_json(p))
         if trajectory is not None:
@@ -132,10 +153,32 @@ def plan(
             with outputs.writing(html) as tmp:
                 the_viewer.export_html(task, p, tmp, overwrite=True)
         outputs.commit()
-    _print_records(records, result)
-    for path, what in ((output, "plan"), (trajectory, "trajectory"), (html, "HTML view")):
+    _print_records(records, result, human)
+    written = {}
+    for path, what, key in (
+        (output, "plan", "plan"),
+        (trajectory, "trajectory", "trajectory"),
+        (html, "HTML view", "html"),
+        (records, "", "records"),
+        (profile, "", "profile"),
+    ):
         if path is not None:
-            out.print(f"{what} written to {path}", markup=False)
+            written[key] = str(path)
+            if what:
+                human.print(f"{what} written to {path}", markup=False)
+    if as_json:
+        emit_json(plan_summary_doc(result, task, task_file, budget, written))
+
+
+def default_plan_path(task_file: str, folder: Path | None = None) -> Path:
+    """Where `plan` keeps a plan when no -o is given: TASK.plan.json in the current folder,
+    or TASK.plan-2.json, … when that exists (a plan a user kept is never overwritten)."""
+    folder = Path.cwd() if folder is None else folder
+    stem = readable_stem(task_file)
+    path, n = folder / f"{stem}.plan.json", 2
+    while path.exists() or path.is_symlink():
+        path, n = folder / f"{stem}.plan-{n}.json", n + 1
+    return Path(path.name) if folder == Path.cwd() else path
 
 
 def _profiled(profiler, fn, *args, **kwargs):
@@ -149,10 +192,10 @@ def _profiled(profiler, fn, *args, **kwargs):
         profiler.disable()
 
 
-def _print_records(records: Path | None, result) -> None:
+def _print_records(records: Path | None, result, console=out) -> None:
     if records is not None:
         n = len(result.context.optimizer_records)
-        out.print(f"{n} optimiser record{'s' if n != 1 else ''} written to {records}", markup=False)
+        console.print(f"{n} optimiser record{'s' if n != 1 else ''} written to {records}", markup=False)
 
 
 def summary_table(p, result) -> Table:
@@ -272,45 +315,38 @@ def profile_top(path: Path, n: int = PROFILE_TOP) -> str:
     return "\n".join(lines[start:]).strip("\n")
 
 
-def _print_profile(path: Path | None, written: Path | None = None) -> None:
+def _print_profile(path: Path | None, written: Path | None = None, console=out) -> None:
     """The top entries of the profile at `written` (its temporary name), saved as `path`."""
     if path is not None:
-        out.print(f"top {PROFILE_TOP} by cumulative time (cProfile slows planning down; see the CPU above):")
-        out.print(profile_top(written or path, PROFILE_TOP), markup=False, highlight=False, soft_wrap=True)
-        out.print(f"profile written to {path} (python -m pstats {path})", markup=False)
+        console.print(f"top {PROFILE_TOP} by cumulative time (cProfile slows planning down; see the CPU above):")
+        console.print(profile_top(written or path, PROFILE_TOP), markup=False, highlight=False, soft_wrap=True)
+        console.print(f"profile written to {path} (python -m pstats {path})", markup=False)
 
 
 @reports_errors
-def methods() -> None:
+def methods(
+    as_json: bool = typer.Option(False, "--json", help="print the presets as one JSON document"),
+) -> None:
     """List the method presets and their components."""
+    from relotamp.json_outputs import methods_doc
     from relotamp.plugin_manager import default_registry
 
-    registry = default_registry()
+    doc = methods_doc(default_registry())
+    if as_json:
+        emit_json(doc)
+        return
     table = Table(title="relotamp methods")
     for col in ("method", "id", "sequencer", "optimizer", "transit planner", "clearing", "primitive", "description"):
         table.add_column(col, overflow="fold")
-    names = registry.names("method")
-    older = []
-    for name in names:
-        p = registry.create("method", name)
-        if name == p.id and p.name in names:  # a version id: the latest's alias, or an older one
-            if registry.create("method", p.name).id != p.id:
-                older.append(p)
-            continue
-        table.add_row(
-            name,
-            p.id,
-            p.sequencer,
-            p.optimizer or "-",
-            p.transit_planner,
-            p.clearing or "-",
-            p.primitive,
-            p.description,
-        )
+    for m in doc.methods:
+        if m.latest:
+            row = (m.name, m.id, m.sequencer, m.optimizer or "-", m.transit_planner, m.clearing or "-", m.primitive)
+            table.add_row(*row, m.description)
     out.print(table)
+    older = [m for m in doc.methods if not m.latest]
     if older:
         out.print(
             "older versions, kept so that a recorded method id can be planned again (--method ID): "
-            + ", ".join(f"{p.id} ({p.description})" for p in older),
+            + ", ".join(f"{m.id} ({m.description})" for m in older),
             markup=False,
         )

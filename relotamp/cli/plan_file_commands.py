@@ -7,7 +7,8 @@ from pathlib import Path
 
 import typer
 
-from relotamp.cli.common import check_output_path, out, reports_errors, write_new_file
+from relotamp.cli.common import check_output_path, err, out, reports_errors, write_new_file
+from relotamp.cli.conventions import emit_json
 from relotamp.errors import InputError
 
 
@@ -34,6 +35,7 @@ def verify(
         0.02, "--heading-tol", help="goal heading tolerance (rad), modulo the object's symmetry"
     ),
     spacing: float = typer.Option(0.01, "--spacing", help="largest travel between checked samples (m)"),
+    as_json: bool = typer.Option(False, "--json", help="print the verdict and every violation as one JSON document"),
 ) -> None:
     """Check a plan against its task, independently of the planner.
 
@@ -54,15 +56,18 @@ def verify(
         report = verify_plan(the_task, the_plan, position_tol, heading_tol, spacing)
     except PlanTooLarge as exc:  # a limit on input, not a verdict on the plan
         raise InputError(f"{plan}: {exc}") from None
-    if report.ok:
-        out.print(f"{plan}: {report.summary()}", markup=False, highlight=False, soft_wrap=True)
-        return
+    human = err if as_json else out
     for v in report.violations:
         where = v.place().replace(f"action {v.action}", f"action {v.action}{_action_label(the_plan, v.action)}", 1)
         more = f" ({v.count} consecutive {v.unit})" if v.count > 1 else ""
-        out.print(f"{where}: {v.rule}: {v.message}{more}", markup=False, highlight=False, soft_wrap=True)
-    out.print(f"{plan}: {report.summary()}", markup=False, highlight=False, soft_wrap=True)
-    raise typer.Exit(1)
+        human.print(f"{where}: {v.rule}: {v.message}{more}", markup=False, highlight=False, soft_wrap=True)
+    human.print(f"{plan}: {report.summary()}", markup=False, highlight=False, soft_wrap=True)
+    if as_json:
+        from relotamp.json_outputs import verify_doc
+
+        emit_json(verify_doc(report, task, str(plan)))
+    if not report.ok:
+        raise typer.Exit(1)
 
 
 @reports_errors

@@ -10,8 +10,8 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from relotamp.cli.conventions import CONTEXT_SETTINGS, Command, Group
 from relotamp.cli.common import Outputs, check_output_path, err, out, progress_bar, reports_errors
+from relotamp.cli.conventions import CONTEXT_SETTINGS, Command, Group, emit_json
 from relotamp.errors import InputError, TaskFileError
 
 app = typer.Typer(
@@ -27,18 +27,28 @@ app = typer.Typer(
 
 @app.callback()
 @reports_errors
-def scenarios(ctx: typer.Context) -> None:
+def scenarios(
+    ctx: typer.Context,
+    as_json: bool = typer.Option(False, "--json", help="print the list as one JSON document"),
+) -> None:
     """List the registered scenarios when no subcommand is given."""
     if ctx.invoked_subcommand is None:
-        list_command()
+        list_command(as_json)
 
 
 @app.command("list", cls=Command)
 @reports_errors
-def list_command() -> None:
+def list_command(
+    as_json: bool = typer.Option(False, "--json", help="print the list as one JSON document"),
+) -> None:
     """List the registered scenarios: name, objects m, instances, description."""
     from relotamp.bench.scenarios import list_scenarios
 
+    if as_json:
+        from relotamp.json_outputs import scenarios_doc
+
+        emit_json(scenarios_doc(list_scenarios()))
+        return
     table = Table(title="relotamp scenarios (also: any folder of task files or ReloPush .txt file)")
     table.add_column("name", no_wrap=True)
     table.add_column("m", justify="right")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import json
+import warnings
 from pathlib import Path
 
 import typer
@@ -11,9 +12,8 @@ from rich.markup import escape
 from rich.table import Table
 
 from relotamp.cli.common import Outputs, check_output_path, err, out, reports_errors, write_new_file
+from relotamp.cli.conventions import emit_json
 from relotamp.errors import InputError, RelotampError, TaskFileError
-
-SCHEMA_FILES = {"task": "task.schema.json", "plan": "plan.schema.json"}
 
 
 def summary_table(task, source: str) -> Table:
@@ -50,38 +50,54 @@ def summary_table(task, source: str) -> Table:
 def validate(
     files: list[str] = typer.Argument(..., help="task files (YAML/JSON), or FILE.txt#N for entry N of a ReloPush file"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="print only errors and a count"),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON document: each task's summary or error"),
 ) -> None:
     """Check task files and print a summary of each (exit 2 if any is invalid)."""
+    from relotamp.json_outputs import ValidateDoc, task_summary_doc
     from relotamp.task.loader import load_task
 
-    bad = 0
+    human = err if as_json else out
+    docs = []
     for source in files:
-        try:
-            task = load_task(source)
-        except RelotampError as exc:
-            bad += 1
-            err.print(f"[bold red]invalid:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                task = load_task(source)
+            except RelotampError as exc:
+                task, error = None, exc
+        for w in caught:  # shown as they would have been, and kept for the JSON
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+        notes = [str(w.message) for w in caught]
+        if task is None:
+            err.print(f"[bold red]invalid:[/] {escape(str(error))}", highlight=False, soft_wrap=True)
+            docs.append(task_summary_doc(source, None, str(error), notes))
             continue
-        if quiet:
-            continue
-        out.print(summary_table(task, source))
+        docs.append(task_summary_doc(source, task, None, notes))
+        if not quiet:
+            human.print(summary_table(task, source))
+    bad = sum(not d.valid for d in docs)
     if quiet or bad:
-        (err if bad else out).print(f"{len(files) - bad} valid, {bad} invalid")
+        (err if bad or as_json else out).print(f"{len(files) - bad} valid, {bad} invalid")
+    if as_json:
+        emit_json(ValidateDoc(valid=len(files) - bad, invalid=bad, tasks=docs))
     if bad:
         raise typer.Exit(2)
 
 
 def _schemas() -> dict[str, dict]:
+    """Every JSON Schema relotamp publishes: the task and plan files, and each `--json` output."""
+    from relotamp.json_outputs import OUTPUT_MODELS
+    from relotamp.plan.model import Plan
     from relotamp.task.model import Task
 
-    schemas = {"task": Task.model_json_schema()}
-    try:
-        from relotamp.plan.model import Plan
-    except ImportError:
-        Plan = None
-    if Plan is not None:
-        schemas["plan"] = Plan.model_json_schema()
+    schemas = {"task": Task.model_json_schema(), "plan": Plan.model_json_schema()}
+    for name, model in OUTPUT_MODELS.items():
+        schemas[name] = model.model_json_schema()
     return schemas
+
+
+def schema_file(kind: str) -> str:
+    return f"{kind}.schema.json"
 
 
 def schema_text(kind: str) -> str:
@@ -90,21 +106,31 @@ def schema_text(kind: str) -> str:
 
 @reports_errors
 def schema(
+    name: str | None = typer.Argument(
+        None,
+        metavar="[NAME]",
+        help="the schema to print: task, plan, or a --json output (default: all, in one document)",
+    ),
     write: bool = typer.Option(False, "--write", help="regenerate the schema files"),
     check: bool = typer.Option(False, "--check", help="exit 1 if the committed schema files are stale"),
     directory: Path = typer.Option(Path("schemas"), "--dir", help="where the schema files live"),
 ) -> None:
-    """Print, write or check the JSON Schemas of task and plan files."""
+    """Print, write or check the JSON Schemas of task and plan files and of the `--json` outputs.
+
+    Prints one JSON document per call: the schema NAME, or an object mapping every name to
+    its schema."""
     if write and check:
         raise InputError("use --write or --check, not both")
-    kinds = list(_schemas())
+    schemas = _schemas()
+    if name is not None and name not in schemas:
+        raise InputError(f"unknown schema {name!r}; the schemas are {', '.join(schemas)}")
+    kinds = [name] if name is not None else list(schemas)
     if not write and not check:
-        for kind in kinds:
-            out.print_json(schema_text(kind))
+        emit_json(schemas[name] if name is not None else {k: schemas[k] for k in kinds})
         return
     stale = []
     for kind in kinds:
-        path = directory / SCHEMA_FILES[kind]
+        path = directory / schema_file(kind)
         text = schema_text(kind)
         if write:
             write_new_file(path, text, force=True)  # atomic

@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 import re
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -21,6 +22,7 @@ from relotamp.plan.model import PHASES, ComponentInfo, Plan, PlanMeta, SearchSta
 from relotamp.planner import guard
 from relotamp.planner.actions import pose2
 from relotamp.planner.context import PlanningContext
+from relotamp.planner.progress import SearchProgress, progress_of
 from relotamp.registry import Registry
 from relotamp.task.model import Task
 
@@ -122,6 +124,8 @@ def _context(
         raise InputError(f"the budget clock must be one of {', '.join(CLOCKS)}, got {budget_clock!r}")
     run_clock = clock(budget_clock)
     seed = task.planner.seed if seed is None else seed
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InputError(f"the seed must be a non-negative integer (the task schema's rule), got {seed!r}")
     ctx = PlanningContext(
         task=task,
         primitive=built["primitive"][0],
@@ -207,16 +211,21 @@ def plan_task(
     verify: bool = True,
     optimizer_records: RecordsKept = "used",
     budget_clock: str = "wall",
+    progress: Callable[[SearchProgress], None] | None = None,
 ) -> PlanResult:
     """Plan `task`; raises `InputError` for bad method/component names or options.
 
     The plan holds the optimiser records of the prerelocations it uses; pass
     `optimizer_records="all"` for every call's record in the plan (large: thousands of
     records on 12 objects), or read them all in `result.context.optimizer_records`.  The
-    verifier's time is the plan's `metrics.search.phases["verification"]`."""
+    verifier's time is the plan's `metrics.search.phases["verification"]`.  `progress` is
+    called after every realised step with the run's `SearchProgress` (objects placed, the
+    most placed, the search statistics)."""
     _check_records_kept(optimizer_records)
     wall0, cpu0 = time.monotonic(), time.process_time()
     ctx, preset, built = _context(task, registry, method, budget, seed, components, options, budget_clock)
+    if progress is not None:
+        progress_of(ctx).listeners.append(progress)
     others = ctx.component_entries.values()  # what the sequencer calls may be what failed
     with guard.component_call(built["sequencer"][1], "sequencer", "run()", others=others):
         outcome = built["sequencer"][0].run(ctx)

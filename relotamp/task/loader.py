@@ -9,6 +9,7 @@ from __future__ import annotations
 import io
 import json
 import re
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +23,7 @@ from ruamel.yaml.nodes import MappingNode, SequenceNode
 from relotamp import limits
 from relotamp.errors import InputError, Issue, TaskFileError
 from relotamp.inputs import path_exists, read_text_input
+from relotamp.task.angle_warnings import unusual_angles
 from relotamp.task.checks import task_issues
 from relotamp.task.model import Task
 from relotamp.validation_messages import field_loc, issue_from_error
@@ -78,6 +80,8 @@ def task_from_document(data: Any, source: str, doc: Any = None, base_line: int |
             for i in issues
         ]
         raise TaskFileError(source, located)
+    for message in unusual_angles(task):
+        warnings.warn(f"{source}: {message}", UserWarning, stacklevel=2)
     return task
 
 
