@@ -69,15 +69,18 @@ def figure(
     title: str | None = None,
     width: float = 5.0,
     arrows: bool = False,
+    axes: bool = True,
+    grid: bool = False,
 ):
-    """A matplotlib (Figure, Axes) of the scene, in data coordinates = metres.
+    """A matplotlib (Figure, Axes) of the scene, in data coordinates = metres; `axes`
+    labels both axes in metres (ticks every 0.5 or 1 m), `grid` adds a metre grid.
 
     The axes keep an equal aspect; `fig.dpi` and `ax.transData` map metres to pixels of a
     PNG saved at that dpi without a tight bounding box (as `draw` does).  `arrows` draws
     each object's start-goal connection as an arrow towards the goal (scenario pictures)."""
     if scene is None:
         scene = build_scene(task, plan, graph=graph, infeasible=infeasible, landscape=landscape)
-    fig, ax, bar_band = _axes(scene, legend, width)
+    fig, ax, bar_band = _axes(scene, legend, width, axes, grid)
     _room(ax, scene)
     if scene.landscape is not None:
         _landscape(fig, ax, scene.landscape)
@@ -96,24 +99,45 @@ def figure(
     return fig, ax
 
 
-def _axes(scene: Scene, legend: bool, width: float):
-    """A figure sized to the room (plus bands below for the legend and a colour bar)."""
+#: inches around the room for the tick labels of `axes=True`: left, bottom, right, top
+AXIS_BANDS = (0.45, 0.38, 0.12, 0.05)
+
+
+def _axes(scene: Scene, legend: bool, width: float, axes: bool = True, grid: bool = False):
+    """A figure sized to the room (plus bands below for the legend and a colour bar, and
+    around it for the metre axes)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.ticker import MultipleLocator
 
     x0, y0, x1, y1 = scene.bounds
     w, h = x1 - x0 + 2 * MARGIN, y1 - y0 + 2 * MARGIN
     bar_band = 0.6 if scene.landscape is not None else 0.0  # inches for the landscape's colour bar
     band = (0.75 if legend else 0.0) + bar_band
-    fig_h = width * h / w + band
+    left, below, right, top = AXIS_BANDS if axes else (0.0, 0.0, 0.0, 0.0)
+    ax_w = width - left - right
+    ax_h = ax_w * h / w
+    fig_h = ax_h + band + below + top
     fig = Figure(figsize=(width, fig_h), dpi=150)
     FigureCanvasAgg(fig)  # the Agg backend, without pyplot's global state
-    bottom = band / fig_h
-    ax = fig.add_axes((0.0, bottom, 1.0, 1.0 - bottom))
+    ax = fig.add_axes((left / width, (band + below) / fig_h, ax_w / width, ax_h / fig_h))
     ax.set_xlim(x0 - MARGIN, x1 + MARGIN)
     ax.set_ylim(y0 - MARGIN, y1 + MARGIN)
     ax.set_aspect("equal", adjustable="box")
-    ax.set_axis_off()
+    if not axes:
+        ax.set_axis_off()
+        return fig, ax, bar_band
+    step = 0.5 if max(x1 - x0, y1 - y0) <= 6 else 1.0
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_locator(MultipleLocator(step))
+    ax.tick_params(labelsize=6, length=2, pad=1.5, colors=PALETTE["label"])
+    ax.set_xlabel("x (m)", fontsize=7, labelpad=1, color=PALETTE["label"])
+    ax.set_ylabel("y (m)", fontsize=7, labelpad=1, color=PALETTE["label"])
+    for spine in ax.spines.values():
+        spine.set_linewidth(0.4)
+    if grid:
+        ax.grid(True, color=PALETTE["label"], alpha=0.2, lw=0.4, zorder=0.6)
+        ax.set_axisbelow(False)
     return fig, ax, bar_band
 
 
@@ -287,6 +311,8 @@ def draw(
     width: float = 5.0,
     dpi: int = 150,
     arrows: bool = False,
+    axes: bool = True,
+    grid: bool = False,
 ) -> Path:
     """Write a PNG (or any matplotlib format, by suffix) figure of the scene to `path`.
 
@@ -311,6 +337,8 @@ def draw(
         title=title,
         width=width,
         arrows=arrows,
+        axes=axes,
+        grid=grid,
     )
     path.parent.mkdir(parents=True, exist_ok=True)
     try:

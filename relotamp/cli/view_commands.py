@@ -198,6 +198,8 @@ def draw(
     ),
     labels: bool = typer.Option(True, "--labels/--no-labels", help="object and goal names"),
     legend: bool = typer.Option(True, "--legend/--no-legend", help="a legend below the room"),
+    axes: bool = typer.Option(True, "--axes/--no-axes", help="x and y axes in metres"),
+    grid: bool = typer.Option(False, "--grid", help="a metre grid over the room (with --axes)"),
     title: str | None = typer.Option(None, "--title", help="title (default: the task name; '' for none)"),
     dpi: int = typer.Option(150, "--dpi", help="resolution of raster formats"),
     force: bool = typer.Option(False, "--force", help="overwrite an existing output file"),
@@ -212,6 +214,8 @@ def draw(
         raise InputError(f"--dpi must be between 10 and 1200, got {dpi}")
     if infeasible and not graph:
         raise InputError("--infeasible needs --graph")
+    if grid and not axes:
+        raise InputError("--grid needs the axes (drop --no-axes)")
     if landscape is not None and plan_file is None:
         raise InputError("--landscape needs a PLAN with a prerelocation")
     task, plan = _load(task_file, plan_file)
@@ -228,6 +232,8 @@ def draw(
             legend=legend,
             title=title,
             dpi=dpi,
+            axes=axes,
+            grid=grid,
         )
         outputs.commit()
     out.print(f"figure written to {output}", markup=False, highlight=False)

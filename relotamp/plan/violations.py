@@ -109,6 +109,9 @@ class VerificationReport:
     def format(self) -> str:
         return "\n".join([*(v.format() for v in self.violations), self.summary()])
 
+    def __repr__(self) -> str:  # a notebook shows the verdict and each violation, not the fields
+        return f"<VerificationReport {self.format()}>"
+
 
 def runs(mask: np.ndarray) -> list[tuple[int, int]]:
     """(start, length) of each run of True in a 1-D bool array (consecutive samples of one
