@@ -16,11 +16,9 @@ import numpy as np
 from relotamp.errors import InputError
 from relotamp.scene import (
     GRAPH_COLOURS,
-    GRAPH_LABELS,
     LANDSCAPE_CMAP,
     PALETTE,
     PATH_COLOURS,
-    PATH_LABELS,
     SEED_COLOUR,
     Landscape,
     Scene,
@@ -266,25 +264,20 @@ def _legend(fig, scene: Scene, bar_band: float) -> None:
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    handles = [
-        Patch(facecolor=PALETTE["object_start"], edgecolor=PALETTE["object_edge"], label="object (start)"),
-        Patch(facecolor=PALETTE["object_goal"], edgecolor=PALETTE["goal_edge"], label="goal"),
-        Patch(facecolor=PALETTE["robot"], edgecolor=PALETTE["robot_edge"], label="robot (start)"),
-    ]
-    kinds = sorted({t.kind for t in scene.paths}, key=list(PATH_COLOURS).index)
-    handles += [Line2D([], [], color=PATH_COLOURS[k], lw=1.6, label=PATH_LABELS[k]) for k in kinds]
-    if scene.prerelocations:
-        handles.append(
-            Patch(facecolor="none", edgecolor=PALETTE["prerelocation_pose"], ls="--", label="prerelocation pose")
-        )
-    gkinds = sorted({e.kind for e in scene.graph_edges}, key=list(GRAPH_COLOURS).index)
-    handles += [Line2D([], [], color=GRAPH_COLOURS[k], lw=1.0, label="PT-graph: " + GRAPH_LABELS[k]) for k in gkinds]
-    land = scene.landscape
-    if land is not None:
-        star = Line2D([], [], marker="*", color="white", mec="black", lw=0, ms=8, label="prerelocation o_pre (optimum)")
-        handles.append(star)
-        if land.seeds:
-            handles.append(Line2D([], [], marker="X", color=SEED_COLOUR, mec="white", lw=0, ms=7, label="seeds"))
+    from relotamp.scene.legend import legend_entries
+
+    handles = []
+    for e in legend_entries(scene):
+        if e.kind == "patch":
+            handles.append(Patch(facecolor=e.colour, edgecolor=e.edge, label=e.label))
+        elif e.kind == "dashed":
+            handles.append(Patch(facecolor="none", edgecolor=e.colour, ls="--", label=e.label))
+        elif e.kind == "line":
+            lw = 1.0 if e.label.startswith("PT-graph") else 1.6
+            handles.append(Line2D([], [], color=e.colour, lw=lw, label=e.label))
+        else:
+            size = 8 if e.marker == "*" else 7
+            handles.append(Line2D([], [], marker=e.marker, color=e.colour, mec=e.edge, lw=0, ms=size, label=e.label))
     fig.legend(
         handles=handles,
         loc="lower center",

@@ -129,6 +129,7 @@ class MeshcatViewer(Viewer):
 
     def _build(self, meshcat, task: Task, plan: Plan | None) -> dict[str, Any]:
         from relotamp.scene import build_scene, check_plan_for_task
+        from relotamp.scene.legend import legend_entries
         from relotamp_meshcat_viewer.animation import add_animation, plan_timeline
         from relotamp_meshcat_viewer.scene import ROOT, draw_scene
 
@@ -156,6 +157,7 @@ class MeshcatViewer(Viewer):
         manifest = {
             "task": task.name,
             "root": ROOT,
+            "legend": [e.as_dict() for e in legend_entries(scene)],
             "camera": {"mode": self.camera, **bounds},
             "objects": [
                 {
@@ -227,9 +229,13 @@ class MeshcatViewer(Viewer):
 
 
 def with_manifest(page: str, manifest: dict[str, Any], title: str) -> str:
-    """Meshcat's page with a <title> and the JSON manifest inserted before </body>."""
+    """Meshcat's page with a <title>, the JSON manifest and the overlay (legend, metre
+    scale, the room framed to the window) inserted before </body>."""
+    from relotamp_meshcat_viewer.overlay import overlay_html
+
     page = page.replace("<title>Drake MeshCat</title>", f"<title>{html_lib.escape(title)}</title>", 1)
     blob = json.dumps(manifest, separators=(",", ":")).replace("</", "<\\/")
     script = f'<script type="application/json" id="relotamp-scene">{blob}</script>\n'
+    script += overlay_html(manifest.get("legend", []))
     at = page.rfind("</body>")
     return page[:at] + script + page[at:] if at >= 0 else page + script

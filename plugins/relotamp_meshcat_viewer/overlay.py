@@ -1,0 +1,83 @@
+"""The page's overlay: a legend (the scene's colours, `relotamp.scene.legend`), a metre
+scale bar, and a top view that frames the room in the middle of the window at any size
+(Meshcat's own resize keeps the left edge and stretches to the right, so the room sat in
+the left half of a wide window).  Plain HTML, CSS and a small script reading the page's
+JSON manifest; it needs no network."""
+
+from __future__ import annotations
+
+import html as html_lib
+from typing import Any
+
+STYLE = """
+<style>
+#relotamp-legend, #relotamp-scale { position: fixed; z-index: 10; font: 12px/1.35 sans-serif; color: #1a1a1a;
+  background: rgba(255,255,255,0.88); border: 1px solid #ccc; border-radius: 4px; padding: 6px 8px; }
+#relotamp-legend { left: 10px; top: 10px; max-width: 260px; }
+#relotamp-legend .row { display: flex; align-items: center; gap: 6px; white-space: nowrap; }
+#relotamp-legend .swatch { width: 18px; height: 11px; flex: none; box-sizing: border-box; }
+#relotamp-scale { left: 10px; bottom: 10px; }
+#relotamp-scale .bar { height: 6px; border: 2px solid #1a1a1a; border-top: none; box-sizing: border-box; }
+</style>
+"""
+
+SCRIPT = """
+<script>
+(function () {
+  const scene = JSON.parse(document.getElementById("relotamp-scene").textContent);
+  const bar = document.querySelector("#relotamp-scale .bar");
+  const label = document.querySelector("#relotamp-scale .label");
+  const nice = [0.1, 0.2, 0.25, 0.5, 1, 2, 5, 10, 20, 50];
+  function frame() {
+    const v = window.viewer, cam = v && v.camera, b = scene.camera;
+    if (cam && cam.type === "OrthographicCamera" && b.mode === "top") {
+      const el = v.dom_element, w = el.offsetWidth, h = el.offsetHeight;
+      if (w > 0 && h > 0) {
+        const s = Math.max((b.xmax - b.xmin) / w, (b.ymax - b.ymin) / h);  // metres per pixel
+        const cx = 0.5 * (b.xmin + b.xmax), cy = 0.5 * (b.ymin + b.ymax);
+        const want = [cx - 0.5 * s * w, cx + 0.5 * s * w, cy + 0.5 * s * h, cy - 0.5 * s * h];
+        const have = [cam.left, cam.right, cam.top, cam.bottom];
+        if (want.some((x, i) => Math.abs(x - have[i]) > 1e-9)) {
+          [cam.left, cam.right, cam.top, cam.bottom] = want;
+          cam.updateProjectionMatrix();
+          v.set_dirty();
+        }
+        const perPixel = s / (cam.zoom || 1);
+        const metres = nice.find((m) => m / perPixel >= 80) || nice[nice.length - 1];
+        bar.style.width = (metres / perPixel).toFixed(1) + "px";
+        label.textContent = metres + " m";
+        document.getElementById("relotamp-scale").style.display = "";
+      }
+    } else {
+      document.getElementById("relotamp-scale").style.display = "none";
+    }
+    requestAnimationFrame(frame);
+  }
+  requestAnimationFrame(frame);
+})();
+</script>
+"""
+
+
+def _swatch(entry: dict[str, Any]) -> str:
+    colour, edge = html_lib.escape(entry["colour"]), html_lib.escape(entry.get("edge") or entry["colour"])
+    if entry["kind"] == "patch":
+        style = f"background:{colour};border:1px solid {edge}"
+    elif entry["kind"] == "dashed":
+        style = f"border:1.5px dashed {colour}"
+    elif entry["kind"] == "line":
+        style = f"height:3px;background:{colour}"
+    else:
+        style = f"width:10px;height:10px;border-radius:50%;background:{colour};border:1px solid {edge}"
+    return f'<span class="swatch" style="{style}"></span>'
+
+
+def overlay_html(legend: list[dict[str, Any]]) -> str:
+    """The overlay's markup for these legend entries (`LegendEntry.as_dict()`)."""
+    rows = "".join(f'<div class="row">{_swatch(e)}<span>{html_lib.escape(e["label"])}</span></div>' for e in legend)
+    return (
+        STYLE
+        + f'<div id="relotamp-legend">{rows}</div>'
+        + '<div id="relotamp-scale" style="display:none"><div class="bar"></div><div class="label"></div></div>'
+        + SCRIPT
+    )
