@@ -8,6 +8,7 @@ The scene names are re-exported here for callers of `relotamp.figures`.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -115,7 +116,8 @@ def _axes(scene: Scene, legend: bool, width: float, axes: bool = True, grid: boo
     left, below, right, top = AXIS_BANDS if axes else (0.0, 0.0, 0.0, 0.0)
     ax_w = width - left - right
     ax_h = ax_w * h / w
-    fig_h = ax_h + band + below + top
+    # a height of whole 1/50 inches (the slack above the room): whole pixels at 50, 100, 150, … dpi
+    fig_h = math.ceil((ax_h + band + below + top) * 50 - 1e-9) / 50
     fig = Figure(figsize=(width, fig_h), dpi=150)
     FigureCanvasAgg(fig)  # the Agg backend, without pyplot's global state
     ax = fig.add_axes((left / width, (band + below) / fig_h, ax_w / width, ax_h / fig_h))

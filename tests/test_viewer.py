@@ -294,13 +294,13 @@ def test_show_serves_live_on_localhost():
 
 
 # ---------------------------------------------------------------------------- browser
-def screenshot(chromium: str, html: Path, png: Path) -> np.ndarray:
+def screenshot(chromium: str, html: Path, png: Path, window: tuple[int, int] = WINDOW) -> np.ndarray:
     """Render the page in headless Chromium (relotamp's own `view --screenshot` helper)."""
     from PIL import Image
 
     from relotamp.cli.view_commands import render_screenshot
 
-    render_screenshot(chromium, html, png, WINDOW, timeout=45)
+    render_screenshot(chromium, html, png, window, timeout=45)
     return np.asarray(Image.open(png).convert("RGB"))
 
 
@@ -343,11 +343,23 @@ def polygon_mask(shape, xy_px: np.ndarray, shrink: float = 0.25) -> np.ndarray:
     return inside
 
 
+def to_pixels(cam: dict, W: int, H: int):
+    """World (x, y) -> pixel (col, row) of the top view: the camera bounds scaled to fit the
+    W x H window and centred in it (the page's framing, overlay.py)."""
+    s = min(W / (cam["xmax"] - cam["xmin"]), H / (cam["ymax"] - cam["ymin"]))
+    c0 = 0.5 * (W - s * (cam["xmax"] - cam["xmin"]))
+    r0 = 0.5 * (H - s * (cam["ymax"] - cam["ymin"]))
+
+    def to_px(xy):
+        xy = np.asarray(xy, float)
+        return np.column_stack([c0 + (xy[:, 0] - cam["xmin"]) * s, r0 + (cam["ymax"] - xy[:, 1]) * s])
+
+    return to_px
+
+
 def test_browser_renders_objects_goals_and_robot_where_they_are(chromium, planned, tmp_path):
-    """Headless Chromium renders the exported page.  The top view is orthographic with the
-    camera's bottom/top at the manifest's ymin/ymax over the full window height and its left
-    edge at xmin (Meshcat widens the right edge to the window's aspect), so a world point
-    (x, y) lands at pixel ((x - xmin) s, (ymax - y) s) with s = height / (ymax - ymin).
+    """Headless Chromium renders the exported page.  The top view is orthographic and the
+    page frames the manifest's camera bounds in the middle of the window (`to_pixels`).
     Asserted: inside every object's start square (shrunk by 25 %) >= 80 % of the pixels are
     the object yellow; inside every goal square >= 80 % are goal teal; inside the robot
     footprint >= 60 % are the robot's grey-blue; and the yellow pixels total at least 70 %
@@ -357,12 +369,7 @@ def test_browser_renders_objects_goals_and_robot_where_they_are(chromium, planne
     img = screenshot(chromium, html, tmp_path / "shot.png")
     H, W = img.shape[:2]
     assert (W, H) == WINDOW
-    cam = manifest["camera"]
-    s = H / (cam["ymax"] - cam["ymin"])
-
-    def to_px(xy):
-        xy = np.asarray(xy, float)
-        return np.column_stack([(xy[:, 0] - cam["xmin"]) * s, (cam["ymax"] - xy[:, 1]) * s])  # (col, row)
+    to_px = to_pixels(manifest["camera"], W, H)
 
     masks = colour_masks(img)
     total_area = 0
@@ -514,14 +521,57 @@ def test_browser_plays_the_animation(chromium, planned, tmp_path):
     finally:
         browser.close()
     H, W = img.shape[:2]
-    cam = manifest["camera"]
-    s = H / (cam["ymax"] - cam["ymin"])
-
-    def to_px(xy):
-        xy = np.asarray(xy, float)
-        return np.column_stack([(xy[:, 0] - cam["xmin"]) * s, (cam["ymax"] - xy[:, 1]) * s])
+    to_px = to_pixels(manifest["camera"], W, H)
 
     yellow = colour_masks(img)["object"]
     o = next(o for o in manifest["objects"] if o["name"] == first)
     assert yellow[polygon_mask((H, W), to_px(o["goal_xy"]))].mean() >= 0.8, f"{first} is not at its goal"
     assert yellow[polygon_mask((H, W), to_px(o["start_xy"]))].mean() < 0.2, f"{first} did not leave its start"
+
+
+def test_page_has_a_legend_and_a_metre_scale_and_frames_the_room(chromium, planned, tmp_path):
+    """In a wide window the room sits in the middle (the wall's dark columns are as far from
+    the left edge as from the right), the legend lists what the scene shows, and the scale
+    bar is as long as its label says at the room's pixels per metre."""
+    import re
+
+    from relotamp.scene.legend import legend_entries
+
+    text = planned[1].read_text(encoding="utf-8")
+    manifest = manifest_of(text)
+    labels = [e["label"] for e in manifest["legend"]]
+    assert labels[:3] == ["object (start)", "goal", "robot (start)"] and "transit" in labels
+    legend = re.search(r'<div id="relotamp-legend">(.*?)</div></div>', text, re.S)
+    assert legend is not None and all(label in legend.group(0) for label in labels)
+    assert len(labels) == len(legend_entries_of(planned)) and legend_entries is not None
+
+    W, H = 1400, 700
+    img = screenshot(chromium, planned[1], tmp_path / "wide.png", (W, H))
+    cam = manifest["camera"]
+    s = min(W / (cam["xmax"] - cam["xmin"]), H / (cam["ymax"] - cam["ymin"]))
+    wall = (img.astype(int).sum(axis=-1) < 3 * 90)[H // 2]  # the dark wall on the middle row
+    cols = np.flatnonzero(wall)
+    left, right = cols.min(), W - 1 - cols.max()
+    assert left > 300 and abs(left - right) <= 6, (left, right)
+    # the scale bar: the longest dark horizontal run in the bottom-left box
+    box = img[H - 60 : H, 0:400].astype(int).sum(axis=-1) < 3 * 60
+    run = max(_longest_run(row) for row in box)
+    metres = next(m for m in (0.1, 0.2, 0.25, 0.5, 1, 2, 5, 10, 20, 50) if m * s >= 80)
+    assert abs(run - metres * s) <= 4, (run, metres * s)
+
+
+def legend_entries_of(planned):
+    from relotamp.plan.io import load_plan
+    from relotamp.scene import build_scene
+    from relotamp.scene.legend import legend_entries
+    from relotamp.task.loader import load_task
+
+    return legend_entries(build_scene(load_task(TASK), load_plan(planned[0]), graph=True))
+
+
+def _longest_run(row: np.ndarray) -> int:
+    best = cur = 0
+    for v in row:
+        cur = cur + 1 if v else 0
+        best = max(best, cur)
+    return best

@@ -25,35 +25,42 @@ SCRIPT = """
 <script>
 (function () {
   const scene = JSON.parse(document.getElementById("relotamp-scene").textContent);
-  const bar = document.querySelector("#relotamp-scale .bar");
-  const label = document.querySelector("#relotamp-scale .label");
+  const box = document.getElementById("relotamp-scale");
+  const bar = box.querySelector(".bar"), label = box.querySelector(".label");
   const nice = [0.1, 0.2, 0.25, 0.5, 1, 2, 5, 10, 20, 50];
-  function frame() {
-    const v = window.viewer, cam = v && v.camera, b = scene.camera;
-    if (cam && cam.type === "OrthographicCamera" && b.mode === "top") {
-      const el = v.dom_element, w = el.offsetWidth, h = el.offsetHeight;
-      if (w > 0 && h > 0) {
-        const s = Math.max((b.xmax - b.xmin) / w, (b.ymax - b.ymin) / h);  // metres per pixel
-        const cx = 0.5 * (b.xmin + b.xmax), cy = 0.5 * (b.ymin + b.ymax);
-        const want = [cx - 0.5 * s * w, cx + 0.5 * s * w, cy + 0.5 * s * h, cy - 0.5 * s * h];
-        const have = [cam.left, cam.right, cam.top, cam.bottom];
-        if (want.some((x, i) => Math.abs(x - have[i]) > 1e-9)) {
-          [cam.left, cam.right, cam.top, cam.bottom] = want;
-          cam.updateProjectionMatrix();
-          v.set_dirty();
-        }
-        const perPixel = s / (cam.zoom || 1);
-        const metres = nice.find((m) => m / perPixel >= 80) || nice[nice.length - 1];
-        bar.style.width = (metres / perPixel).toFixed(1) + "px";
-        label.textContent = metres + " m";
-        document.getElementById("relotamp-scale").style.display = "";
-      }
-    } else {
-      document.getElementById("relotamp-scale").style.display = "none";
+  const v = window.viewer;
+  // fit the room's bounds to the window, centred; run before every render, so no frame
+  // (nor a screenshot) shows Meshcat's left-anchored framing
+  function fit() {
+    const cam = v.camera, b = scene.camera;
+    if (!cam || cam.type !== "OrthographicCamera" || b.mode !== "top") {
+      box.style.display = "none";
+      return;
     }
-    requestAnimationFrame(frame);
+    const el = v.dom_element, w = el.offsetWidth, h = el.offsetHeight;
+    if (!(w > 0 && h > 0)) return;
+    const s = Math.max((b.xmax - b.xmin) / w, (b.ymax - b.ymin) / h);  // metres per pixel
+    const cx = 0.5 * (b.xmin + b.xmax), cy = 0.5 * (b.ymin + b.ymax);
+    const want = [cx - 0.5 * s * w, cx + 0.5 * s * w, cy + 0.5 * s * h, cy - 0.5 * s * h];
+    const have = [cam.left, cam.right, cam.top, cam.bottom];
+    if (want.some((x, i) => Math.abs(x - have[i]) > 1e-9)) {
+      [cam.left, cam.right, cam.top, cam.bottom] = want;
+      cam.updateProjectionMatrix();
+    }
+    const perPixel = s / (cam.zoom || 1);
+    const metres = nice.find((m) => m / perPixel >= 80) || nice[nice.length - 1];
+    bar.style.width = (metres / perPixel).toFixed(1) + "px";
+    label.textContent = metres + " m";
+    box.style.display = "";
   }
-  requestAnimationFrame(frame);
+  if (!v) return;
+  const render = v.render.bind(v);
+  v.render = function () {
+    fit();
+    render();
+  };
+  window.addEventListener("resize", () => v.set_dirty());
+  v.set_dirty();
 })();
 </script>
 """
