@@ -303,9 +303,11 @@ def test_report_never_overwrites_a_users_file(bench_dir):
 
 
 def test_report_out_dir_and_no_plots(bench_dir, tmp_path):
+    """The old spelling --out still works, with a deprecation warning (--out-dir is new)."""
     out = tmp_path / "elsewhere"
     result = run_cli("report", bench_dir, "--out", out, "--no-plots")
     assert result.exit_code == 0, result.output
+    assert "--out is deprecated and will be removed; use --out-dir" in result.stderr
     assert (out / "report.md").is_file() and (out / "ompl" / "boss-m4-v1.log").is_file()
     assert not list(out.glob("*.png")) and not (bench_dir / "report.md").exists()
 
@@ -376,7 +378,7 @@ def test_ompl_log_keeps_names_and_blocks_parseable(tmp_path):
     assert proc.returncode == 0, proc.stderr
     with sqlite3.connect(db) as conn:
         name, scenario, setup = conn.execute("SELECT name, scenario, setup FROM experiments").fetchone()
-    assert name == "my_tasks_room_A" and scenario == "my tasks/room A" and " |>>> odd" in setup
+    assert name == "room_A" and scenario == "my tasks/room A" and " |>>> odd" in setup
 
 
 def test_plots_with_scenarios_of_equal_m_and_unknown_m(tmp_path):
@@ -416,3 +418,29 @@ def test_scenarios_whose_names_clean_up_alike_get_distinct_logs(tmp_path):
             conn.execute("SELECT e.name, e.scenario, r.solved FROM runs r JOIN experiments e ON r.experimentid = e.id")
         )
     assert rows == [("room_A", "room A", 1), ("room_A-2", "room_A", 0)]
+
+
+def test_a_partial_ledger_is_marked_in_the_report(bench_dir):
+    """config.json says the benchmark selected 90 runs; the ledger holds 54: the report's
+    title and the command say the report is partial, and how to complete it."""
+    config = json.loads((bench_dir / "config.json").read_text())
+    config["invocations"][0]["runs"] = 90
+    (bench_dir / "config.json").write_text(json.dumps(config))
+    result = run_cli("report", bench_dir, "--no-plots")
+    assert result.exit_code == 0, result.output
+    md = (bench_dir / "report.md").read_text()
+    assert "# Benchmark report (partial: 54 of 90 runs)" in md and "rerun the same `relotamp bench`" in md
+    assert "partial: 54 of 90 planned runs" in result.stderr
+
+
+def test_a_complete_ledger_is_not_marked_partial(bench_dir):
+    result = run_cli("report", bench_dir, "--no-plots")
+    assert result.exit_code == 0 and "partial" not in (bench_dir / "report.md").read_text()
+    assert "partial" not in result.output
+
+
+def test_report_out_dir_new_spelling(bench_dir, tmp_path):
+    out = tmp_path / "elsewhere"
+    result = run_cli("report", bench_dir, "--out-dir", out, "--no-plots")
+    assert result.exit_code == 0, result.output
+    assert (out / "report.md").is_file() and "deprecated" not in result.output

@@ -316,6 +316,22 @@ def runs_section(ledger: Ledger, invocations: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def missing_runs(ledger: Ledger, invocations: list[dict[str, Any]]) -> tuple[int, int] | None:
+    """(records, planned) when the ledger holds fewer runs than the largest `relotamp bench`
+    selection recorded in config.json (an interrupted or still running benchmark), else None."""
+    planned = max((int(i["runs"]) for i in invocations if isinstance(i.get("runs"), int)), default=0)
+    n = len(ledger.records)
+    return (n, planned) if n < planned else None
+
+
+def partial_note(partial: tuple[int, int]) -> str:
+    n, planned = partial
+    return (
+        f"partial: {n} of {planned} planned runs are in the ledger (the benchmark was interrupted or is "
+        "still running; rerun the same `relotamp bench` command to complete it)"
+    )
+
+
 def report_markdown(
     ledger: Ledger,
     scenarios: list[ScenarioSummary],
@@ -323,6 +339,7 @@ def report_markdown(
     invocations: list[dict[str, Any]] | None = None,
 ) -> str:
     now = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
+    partial = missing_runs(ledger, invocations or [])
     notes = f"{len(ledger.records)} records"
     if ledger.replaced:
         notes += f"; {ledger.replaced} earlier records replaced by later ones with the same key"
@@ -333,7 +350,8 @@ def report_markdown(
         by_scenario.setdefault(str(r["scenario"]), []).append(r)
     parts = [
         MD_SIGNATURE,
-        "# Benchmark report",
+        "# Benchmark report" + (f" (partial: {partial[0]} of {partial[1]} runs)" if partial else ""),
+        *([f"**{partial_note(partial).capitalize()}.**"] if partial else []),
         f"Ledger `{ledger.path}` ({notes}); written {now} by relotamp {__version__}.",
         MEANINGS,
         "## Overall",
@@ -411,7 +429,7 @@ def _check_writable(paths: list[Path]) -> None:
         if p.is_dir():
             raise InputError(f"{p} is a directory; the report needs to write a file there")
         if p.exists() and not _is_own(p):
-            raise InputError(f"{p} exists and was not written by `relotamp report`; move it or pass --out")
+            raise InputError(f"{p} exists and was not written by `relotamp report`; move it or pass --out-dir")
 
 
 @dataclass
@@ -421,6 +439,7 @@ class ReportResult:
     ledger: Ledger
     scenarios: list[ScenarioSummary]
     written: list[Path]
+    partial: tuple[int, int] | None = None  # (records, planned runs) of an incomplete benchmark
 
 
 def _log_names(names: list[str]) -> dict[str, str]:
@@ -476,6 +495,7 @@ def write_report(directory: Path, out_dir: Path | None = None, plots: bool = Tru
     csv_path.write_text(summary_csv(scenarios), encoding="utf-8")
     written.insert(0, csv_path)
     listed = [str(p.relative_to(out_dir)) for p in written]
-    md.write_text(report_markdown(ledger, scenarios, listed, read_invocations(directory)), encoding="utf-8")
+    invocations = read_invocations(directory)
+    md.write_text(report_markdown(ledger, scenarios, listed, invocations), encoding="utf-8")
     written.insert(0, md)
-    return ReportResult(ledger, scenarios, written)
+    return ReportResult(ledger, scenarios, written, missing_runs(ledger, invocations))

@@ -9,29 +9,38 @@ from rich.markup import escape
 from rich.table import Table
 
 from relotamp.cli.common import check_budget, check_output_path, err, out, progress_bar, reports_errors
+from relotamp.cli.conventions import check_seed, renamed, split_list
 from relotamp.errors import InputError
 
 
 @reports_errors
 def bench_plan(
     sets: list[str] = typer.Argument(..., help="ReloPush-format files, task folders or task files"),
-    methods: str = typer.Option("relopush-b", "--methods", help="comma-separated method presets"),
+    method: list[str] = typer.Option(
+        [], "--method", "-m", help="method preset, repeatable or a comma list (default relopush-b)"
+    ),
+    legacy_methods: str | None = typer.Option(None, "--methods", hidden=True),
     instances: str = typer.Option("0:100", "--instances", help="START:STOP entries of each set"),
     budget: float = typer.Option(60.0, "--budget", help="seconds per run"),
     budget_clock: str = typer.Option(
         "wall", "--budget-clock", help="what --budget measures: 'wall' or 'cpu' time of each run (see `plan`)"
     ),
-    seed: int = typer.Option(0, "--seed"),
-    output: Path | None = typer.Option(None, "--out", help="append one JSON record per run to this JSONL file"),
+    seed: int = typer.Option(0, "--seed", help="planner seed"),
+    output: Path | None = typer.Option(
+        None, "-o", "--output", help="append one JSON record per run to this JSONL file"
+    ),
+    legacy_output: Path | None = typer.Option(None, "--out", hidden=True),
     jobs: int = typer.Option(1, "--jobs", "-j", help="worker processes"),
 ) -> None:
     """Plan every instance with every method; print success rate, times and lengths."""
     from relotamp.bench.planning import append_jsonl, parse_range, run_benchmark, sources_for, summarise
 
     check_budget(budget, budget_clock)
-    method_list = [m.strip() for m in methods.split(",") if m.strip()]
+    check_seed(seed)
+    method_list = split_list(renamed(method, legacy_methods, "--method", "--methods") or ["relopush-b"], "--method")
+    output = renamed(output, legacy_output, "-o/--output", "--out")
     if output is not None:
-        check_output_path(output, False, "--out", append=True)  # before any run
+        check_output_path(output, False, "-o", append=True)  # before any run
     rng = parse_range(instances)
     total = sum(len(sources_for(s, rng)) for s in sets) * len(method_list)
     if total == 0:

@@ -14,6 +14,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from relotamp.cli.common import check_budget, check_output_path, err, out, progress_bar, reports_errors
+from relotamp.cli.conventions import parse_seeds, renamed, split_list
 from relotamp.errors import InputError, UnknownComponentError
 
 #: the paper's comparison, the default `--methods`
@@ -22,27 +23,6 @@ FULL = {"instances": "0:100", "budget": 1200.0}
 QUICK = {"instances": "0:3", "budget": 60.0}
 DEFAULT_OUT = "bench-out"
 DEFAULT_GRACE = 15.0
-
-
-def _names(text: str) -> list[str]:
-    return list(dict.fromkeys(s.strip() for s in text.split(",") if s.strip()))
-
-
-def _seeds(text: str) -> list[int]:
-    from relotamp.bench.planning import parse_range
-
-    seeds: list[int] = []
-    for part in _names(text):
-        if ":" in part:
-            seeds.extend(parse_range(part))
-            continue
-        try:
-            seeds.append(int(part))
-        except ValueError:
-            raise InputError(f"--seeds {text!r}: expected integers like 0,1,2 or a range 0:5") from None
-    if not seeds:
-        raise InputError("--seeds: no seed given")
-    return list(dict.fromkeys(seeds))
 
 
 def _check_methods(methods: list[str]) -> None:
@@ -73,7 +53,7 @@ def _scenarios(spec: str | None) -> list[Any]:
         if not found:
             raise InputError("no boss-* scenarios are registered; give --scenarios")
         return found
-    names = _names(spec)
+    names = split_list(spec, "--scenarios")
     if not names:
         raise InputError("--scenarios: no scenario given")
     return [resolve_scenario(n) for n in names]
@@ -161,7 +141,10 @@ def bench(
     scenarios: str | None = typer.Option(
         None, "--scenarios", help="comma-separated scenario names or paths (default: every boss-* scenario)"
     ),
-    methods: str = typer.Option(",".join(PAPER_METHODS), "--methods", help="comma-separated method presets"),
+    method: list[str] = typer.Option(
+        [], "--method", "-m", help=f"method preset, repeatable or a comma list (default: {','.join(PAPER_METHODS)})"
+    ),
+    legacy_methods: str | None = typer.Option(None, "--methods", hidden=True),
     instances: str | None = typer.Option(
         None, "--instances", help="START:STOP of each scenario (default 0:100; --quick 0:3)"
     ),
@@ -169,7 +152,10 @@ def bench(
     budget_clock: str = typer.Option(
         "wall", "--budget-clock", help="what --budget measures: 'wall' or 'cpu' time of each run (see `plan`)"
     ),
-    seeds: str = typer.Option("0", "--seeds", help="comma-separated planner seeds, or START:STOP"),
+    seed: list[str] = typer.Option(
+        [], "--seed", help="planner seed, repeatable, a comma list or START:STOP (default 0)"
+    ),
+    legacy_seeds: str | None = typer.Option(None, "--seeds", hidden=True),
     runner: str = typer.Option("local", "--runner", help="local (a pool of processes) or ray"),
     ray_address: str | None = typer.Option(None, "--ray-address", help="HEAD:6379 of a Ray cluster (--runner ray)"),
     jobs: int | None = typer.Option(
@@ -180,14 +166,18 @@ def bench(
     ),
     grace: float = typer.Option(DEFAULT_GRACE, "--grace", help="seconds past the budget before a hard kill"),
     out_dir: Path | None = typer.Option(
-        None, "--out", help=f"benchmark directory (default {DEFAULT_OUT}; --quick {DEFAULT_OUT}-quick)"
+        None, "--out-dir", help=f"benchmark directory (default {DEFAULT_OUT}; --quick {DEFAULT_OUT}-quick)"
     ),
+    legacy_out_dir: Path | None = typer.Option(None, "--out", hidden=True),
     quick: bool = typer.Option(False, "--quick", help="a small slice: instances 0:3, budget 60 s (unless given)"),
 ) -> None:
     """Run the benchmark suite; records go to DIR/ledger.jsonl, and a rerun resumes."""
     from relotamp.bench.ledger import Ledger
     from relotamp.bench.planning import parse_range
 
+    methods = renamed(method, legacy_methods, "--method", "--methods") or list(PAPER_METHODS)
+    seeds = renamed(seed, legacy_seeds, "--seed", "--seeds") or ["0"]
+    out_dir = renamed(out_dir, legacy_out_dir, "--out-dir", "--out")
     defaults = QUICK if quick else FULL
     budget = defaults["budget"] if budget is None else budget
     check_budget(budget, budget_clock)
@@ -198,12 +188,10 @@ def bench(
     if jobs is not None and jobs < 1:
         raise InputError(f"--jobs must be at least 1, got {jobs}")
     rng = parse_range(instances or defaults["instances"])
-    method_list = _names(methods)
-    if not method_list:
-        raise InputError("--methods: no method given")
+    method_list = split_list(methods, "--method")
     _check_methods(method_list)
     scenario_list = _scenarios(scenarios)
-    seed_list = _seeds(seeds)
+    seed_list = parse_seeds(seeds)
     for sc in scenario_list:
         if sc.n_instances < rng.stop:
             err.print(f"note: {escape(sc.name)} has {sc.n_instances} instances; running {rng.start}:{sc.n_instances}")
@@ -211,7 +199,7 @@ def bench(
     if not specs:
         raise InputError(f"no runs selected: the scenarios have no instances in {rng.start}:{rng.stop}")
     directory = out_dir or Path(f"{DEFAULT_OUT}-quick" if quick else DEFAULT_OUT)
-    check_output_path(directory, True, "--out", directory=True)  # before any run
+    check_output_path(directory, True, "--out-dir", directory=True)  # before any run
     bench_runner = _make_runner(runner, jobs, grace, ray_address)
 
     with Ledger(directory) as ledger:
@@ -220,7 +208,7 @@ def bench(
         if other:
             raise InputError(
                 f"{ledger.path} already holds {len(other)} of these runs with another budget "
-                f"({done[other[0].key]:g} s, not {budget:g} s); give the same --budget to resume, or another --out"
+                f"({done[other[0].key]:g} s, not {budget:g} s); give the same --budget to resume, or another --out-dir"
             )
         ids = _preset_ids(method_list)
         stale = [s for s in specs if ledger.state.method_ids.get(s.key, ids[s.method]) != ids[s.method]]
@@ -228,7 +216,7 @@ def bench(
             raise InputError(
                 f"{ledger.path} already holds {len(stale)} of these runs planned with "
                 f"{ledger.state.method_ids[stale[0].key]}, but the installed preset is {ids[stale[0].method]}; "
-                "give another --out to measure this version"
+                "give another --out-dir to measure this version"
             )
         todo = [s for s in specs if s.key not in done]
         if len(todo) < len(specs):

@@ -10,6 +10,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from relotamp.cli.common import check_output_path, err, out, progress_bar, reports_errors
+from relotamp.cli.conventions import check_seed, renamed
 from relotamp.errors import InputError
 
 
@@ -20,17 +21,22 @@ def bench_claims(
     ),
     instances: str = typer.Option("0:100", "--instances", help="START:STOP entries of each multi-instance source"),
     budget: float = typer.Option(60.0, "--budget", help="planning seconds per instance (B and BO come on top)"),
-    seed: int = typer.Option(0, "--seed"),
+    seed: int = typer.Option(0, "--seed", help="planner seed"),
     output: Path | None = typer.Option(
-        None, "--out", help="append one JSON record per infeasible edge (and one per instance) to this JSONL file"
+        None,
+        "-o",
+        "--output",
+        help="append one JSON record per infeasible edge (and one per instance) to this JSONL file",
     ),
+    legacy_output: Path | None = typer.Option(None, "--out", hidden=True),
     jobs: int = typer.Option(1, "--jobs", "-j", help="worker processes"),
     previous: Path | None = typer.Option(
-        None, "--from", help="summarise the records of an earlier --out file instead of planning"
+        None, "--from", help="summarise the records of an earlier -o file instead of planning"
     ),
 ) -> None:
     """Plan each instance with relopush-boss; on every infeasible edge compare BOSS with the
     sampled best (B) and with BO, and check the seeds against the theorem's bound."""
+    output = renamed(output, legacy_output, "-o/--output", "--out")
     if previous is not None:
         if sources:
             raise InputError("give either SOURCES to plan or --from FILE to summarise, not both")
@@ -42,8 +48,9 @@ def bench_claims(
 
     if not sources:
         raise InputError("give at least one task source (or --from FILE)")
+    check_seed(seed)
     if output is not None:
-        check_output_path(output, False, "--out", append=True)  # before any run
+        check_output_path(output, False, "-o", append=True)  # before any run
     if budget <= 0:
         raise InputError(f"--budget must be positive, got {budget}")
     if jobs < 1:

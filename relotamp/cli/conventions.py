@@ -147,7 +147,7 @@ def renamed(new: T | None, old: T | None, new_flag: str, old_flag: str, default:
         return default if new is None else new
     if new is not None and new != [] and new != default:
         raise InputError(f"{old_flag} is the old spelling of {new_flag}; give only {new_flag}")
-    warnings.warn(f"{old_flag} is deprecated and will be removed; use {new_flag}", DeprecationWarning, stacklevel=2)
+    warnings.warn(f"{old_flag} is deprecated and will be removed; use {new_flag}", FutureWarning, stacklevel=2)
     return old
 
 

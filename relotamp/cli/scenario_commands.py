@@ -11,7 +11,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from relotamp.cli.common import Outputs, check_output_path, err, out, progress_bar, reports_errors
-from relotamp.cli.conventions import CONTEXT_SETTINGS, Command, Group, emit_json
+from relotamp.cli.conventions import CONTEXT_SETTINGS, Command, Group, check_seed, emit_json, renamed
 from relotamp.errors import InputError, TaskFileError
 
 app = typer.Typer(
@@ -98,20 +98,22 @@ def draw_command(
 @reports_errors
 def export_command(
     name: str = typer.Argument(..., help="scenario name, ReloPush .txt file, or folder of task files"),
-    output: Path = typer.Option(..., "-o", "--output", help="directory for the task files"),
+    out_dir: Path | None = typer.Option(None, "--out-dir", help="directory for the task files"),
     instances: str = typer.Option("0:100", "--instances", help="START:STOP or N (0-based; clipped to the scenario)"),
     force: bool = typer.Option(False, "--force", help="overwrite existing task files"),
+    legacy_output: Path | None = typer.Option(None, "-o", "--output", hidden=True),
 ) -> None:
     """Write a scenario's instances as task files NAME_000.yaml, … (invalid instances are skipped, with a warning)."""
     from relotamp.bench.planning import parse_range
     from relotamp.bench.scenarios import resolve_scenario
     from relotamp.cli.task_commands import document_yaml
 
+    output = _out_dir(out_dir, legacy_output)
     scenario = resolve_scenario(name)
     indices = [i for i in parse_range(instances) if 0 <= i < scenario.n_instances]
     if not indices:
         raise InputError(f"--instances {instances}: none of them exists; {scenario.name} has {scenario.n_instances}")
-    check_output_path(output, force, "-o", directory=True)
+    check_output_path(output, force, "--out-dir", directory=True)
     stem = Path(scenario.name).stem if not scenario.registered else scenario.name
     targets = {i: output / f"{stem}_{i:03d}.yaml" for i in indices}
     existing = [str(t) for t in targets.values() if t.exists()]
@@ -121,7 +123,7 @@ def export_command(
     written, invalid = 0, 0
     with Outputs(force) as outputs:  # every file or none
         for target in targets.values():
-            outputs.add(target, "-o")
+            outputs.add(target, "--out-dir")
         for i, target in targets.items():
             try:
                 doc = scenario.document(i)
@@ -147,7 +149,8 @@ def generate_command(
     layouts: int = typer.Option(..., "--layouts", "-k", help="base layouts K"),
     perturbations: int = typer.Option(5, "--perturbations", "-n", help="perturbed instances N of each layout"),
     seed: int = typer.Option(0, "--seed", help="generator seed S (same seed, same files)"),
-    output: Path = typer.Option(..., "-o", "--output", help="directory for the task files and manifest.json"),
+    out_dir: Path | None = typer.Option(None, "--out-dir", help="directory for the task files and manifest.json"),
+    legacy_output: Path | None = typer.Option(None, "-o", "--output", hidden=True),
     name: str | None = typer.Option(None, "--name", help="file and task name stem (default layouts-mM-sS)"),
     check: str | None = typer.Option(
         None, "--check", help="METHOD[,METHOD]: plan each instance with these in turn until one verifies"
@@ -165,10 +168,12 @@ def generate_command(
     from relotamp.cli.task_commands import document_yaml
     from relotamp.task.checks import task_issues
 
+    output = _out_dir(out_dir, legacy_output)
+    check_seed(seed)
     params = LayoutParams(objects, layouts, perturbations, seed)
     checking = _parse_check(check, budget, jobs)
     scenario = gen.generated_scenario(params, name or gen.default_name(params))
-    check_output_path(output, force, "-o", directory=True)
+    check_output_path(output, force, "--out-dir", directory=True)
     files, manifest_file = gen.instance_files(scenario, output), gen.manifest_path(output)
     existing = [str(p) for p in (*files.values(), manifest_file) if p.exists()]
     if existing and not force:
@@ -183,10 +188,10 @@ def generate_command(
             progress.update(bar, advance=1)
     with Outputs(force) as outputs:  # every file and the manifest, or none
         for i, path in files.items():
-            outputs.add(path, "-o")
+            outputs.add(path, "--out-dir")
             outputs.write_text(path, texts[i])
         doc = gen.manifest(scenario, files, valid, checking)
-        outputs.add(manifest_file, "-o")
+        outputs.add(manifest_file, "--out-dir")
         with outputs.writing(manifest_file) as tmp:
             gen.write_manifest(tmp, doc)
         outputs.commit()
@@ -198,6 +203,14 @@ def generate_command(
     )
     if checking is not None:
         _run_checks(doc, files, manifest_file, checking, jobs)
+
+
+def _out_dir(out_dir: Path | None, legacy_output: Path | None) -> Path:
+    """--out-dir, or the old -o/--output (deprecated); one is required."""
+    output = renamed(out_dir, legacy_output, "--out-dir", "-o/--output")
+    if output is None:
+        raise InputError("give --out-dir DIR, the directory to write into")
+    return output
 
 
 def _parse_check(check: str | None, budget: float, jobs: int):

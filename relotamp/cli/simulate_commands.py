@@ -12,6 +12,7 @@ import typer
 from rich.table import Table
 
 from relotamp.cli.common import err, out, progress_bar, reports_errors, write_new_file
+from relotamp.cli.conventions import renamed
 from relotamp.errors import InputError, UnknownComponentError
 
 DEFAULT_SIMULATOR = "drake-sim"
@@ -261,13 +262,15 @@ def bench_sim(
     tolerance: str | None = typer.Option(None, "--tolerance", help="goal tolerance METRES[,RADIANS]"),
     simulator: str = typer.Option(DEFAULT_SIMULATOR, "--simulator", help="registered simulator"),
     option: list[str] = typer.Option([], "--option", help="simulator or controller option COMPONENT.NAME=VALUE"),
-    out_path: Path | None = typer.Option(None, "--out", help="write one JSON line per plan (JSONL)"),
-    force: bool = typer.Option(False, "--force", help="overwrite an existing --out file"),
+    out_path: Path | None = typer.Option(None, "-o", "--output", help="write one JSON line per plan (JSONL)"),
+    legacy_out: Path | None = typer.Option(None, "--out", hidden=True),
+    force: bool = typer.Option(False, "--force", help="overwrite an existing -o file"),
 ) -> None:
     """Simulate many plans: per plan the objects within tolerance, the largest errors,
     slips, unforeseen contacts and real-time factor; then the distribution of final errors
     and the fraction of plans with every object within tolerance.  Exit 0 when every plan
     succeeds, 1 otherwise."""
+    out_path = renamed(out_path, legacy_out, "-o/--output", "--out")
     if out_path is not None and out_path.exists() and not force:
         raise InputError(f"{out_path} exists; pass --force to overwrite it")
     sim, options = make_simulator(simulator, controller, dt, tolerance, option)

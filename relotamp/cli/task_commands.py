@@ -12,7 +12,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from relotamp.cli.common import Outputs, check_output_path, err, out, reports_errors, write_new_file
-from relotamp.cli.conventions import emit_json
+from relotamp.cli.conventions import emit_json, renamed
 from relotamp.errors import InputError, RelotampError, TaskFileError
 
 
@@ -175,27 +175,38 @@ def document_yaml(doc: dict) -> str:
 @reports_errors
 def import_relopush(
     file: Path = typer.Argument(..., help="a ReloPush-format text file (one instance per line)"),
-    index: int | None = typer.Option(None, "--index", help="convert only entry N (0-based)"),
-    all_: bool = typer.Option(False, "--all", help="convert every entry"),
-    output: Path = typer.Option(..., "-o", "--output", help="directory for the task files"),
+    instances: str | None = typer.Option(
+        None, "--instances", help="entries to convert: START:STOP or N (0-based; default: every entry)"
+    ),
+    out_dir: Path | None = typer.Option(None, "--out-dir", help="directory for the task files"),
     force: bool = typer.Option(False, "--force", help="overwrite existing task files"),
     check: bool = typer.Option(True, "--check/--no-check", help="validate each converted task"),
+    legacy_index: int | None = typer.Option(None, "--index", hidden=True),
+    legacy_all: bool = typer.Option(False, "--all", hidden=True),
+    legacy_output: Path | None = typer.Option(None, "-o", "--output", hidden=True),
 ) -> None:
-    """Convert ReloPush benchmark lines into relotamp task files (YAML)."""
+    """Convert ReloPush benchmark lines into relotamp task files (YAML), FILE_000.yaml, …"""
+    from relotamp.bench.planning import parse_range
     from relotamp.inputs import check_input_file
     from relotamp.task.loader import find_task_loader, task_from_document
 
-    if (index is None) == (not all_):
-        raise InputError("give exactly one of --index N or --all")
+    output = renamed(out_dir, legacy_output, "--out-dir", "-o/--output")
+    if output is None:
+        raise InputError("give --out-dir DIR, the directory for the task files")
+    if legacy_index is not None and legacy_all:
+        raise InputError("give --instances N or START:STOP (not both --index and --all)")
+    legacy = str(legacy_index) if legacy_index is not None else ("all" if legacy_all else None)
+    instances = renamed(instances, legacy, "--instances", "--index/--all")
     check_input_file(file, "ReloPush text file")
     loader = find_task_loader(file)
     count = loader.count(file)
     if count == 0:
         raise InputError(f"{file}: is empty; it holds no tasks")
-    indices = range(count) if all_ else [index]
-    if not all_ and not 0 <= index < count:
-        raise InputError(f"{file}: entry {index} does not exist ({count} entries, 0 to {count - 1})")
-    check_output_path(output, force, "-o", directory=True)
+    indices = range(count) if instances in (None, "all") else parse_range(instances)
+    missing = [i for i in indices if not 0 <= i < count]
+    if missing:
+        raise InputError(f"{file}: entry {missing[0]} does not exist ({count} entries, 0 to {count - 1})")
+    check_output_path(output, force, "--out-dir", directory=True)
     targets = [output / f"{file.stem}_{i:03d}.yaml" for i in indices]
     existing = [str(t) for t in targets if t.exists()]
     if existing and not force:
@@ -203,7 +214,7 @@ def import_relopush(
         raise InputError(f"{existing[0]}{more} exist; pass --force to overwrite")
     outputs = Outputs(force)
     for target in targets:
-        outputs.add(target, "-o")
+        outputs.add(target, "--out-dir")
     written, invalid = 0, 0
     with outputs:  # every file or none
         for i in indices:
