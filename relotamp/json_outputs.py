@@ -165,38 +165,16 @@ OUTPUT_MODELS: dict[str, type[BaseModel]] = {
 }
 
 
+def _fields(model: type[BaseModel], source: Any, **given: Any) -> BaseModel:
+    """`model` filled from the attributes of `source` with the same names (and `given`)."""
+    data = {name: getattr(source, name) for name in model.model_fields if name not in given and hasattr(source, name)}
+    return model(**data, **given)
+
+
 def verify_doc(report: Any, task: str | None = None, plan: str | None = None) -> VerifyDoc:
     """A `VerificationReport` as a document."""
-    violations = [
-        ViolationDoc(
-            rule=v.rule,
-            message=v.message,
-            place=v.place(),
-            action=v.action,
-            segment=v.segment,
-            s=v.s,
-            x=v.x,
-            y=v.y,
-            count=v.count,
-            unit=v.unit,
-            objects=list(v.objects),
-        )
-        for v in report.violations
-    ]
-    return VerifyDoc(
-        ok=report.ok,
-        summary=report.summary(),
-        task=task,
-        plan=plan,
-        n_actions=report.n_actions,
-        n_objects=report.n_objects,
-        n_samples=report.n_samples,
-        path_length=report.path_length,
-        pushing_length=report.pushing_length,
-        spacing=report.spacing,
-        elapsed=report.elapsed,
-        violations=violations,
-    )
+    violations = [_fields(ViolationDoc, v, place=v.place(), objects=list(v.objects)) for v in report.violations]
+    return _fields(VerifyDoc, report, summary=report.summary(), task=task, plan=plan, violations=violations)
 
 
 def plan_summary_doc(
@@ -218,16 +196,7 @@ def plan_summary_doc(
     search: dict[str, Any] = {}
     if plan is not None:
         m = plan.metrics
-        metrics = PlanMetricsDoc(
-            pushing_length=m.pushing_length,
-            path_length=m.path_length,
-            transit_length=m.transit_length,
-            n_actions=m.n_actions,
-            n_prerelocations=m.n_prerelocations,
-            n_obstacle_relocations=m.n_obstacle_relocations,
-            wall_time=plan.meta.wall_time,
-            cpu_time=plan.meta.cpu_time,
-        )
+        metrics = _fields(PlanMetricsDoc, m, wall_time=plan.meta.wall_time, cpu_time=plan.meta.cpu_time)
         search = m.search.model_dump(mode="json")
     else:
         from relotamp.planner.planner import search_stats
@@ -281,41 +250,17 @@ def methods_doc(registry: Any) -> MethodsDoc:
 
 
 def _method(name: str, p: Any, is_latest: bool) -> MethodDoc:
-    return MethodDoc(
-        name=name,
-        id=p.id,
-        latest=is_latest,
-        sequencer=p.sequencer,
-        optimizer=p.optimizer,
-        transit_planner=p.transit_planner,
-        clearing=p.clearing,
-        primitive=p.primitive,
-        description=p.description,
-        options={k: dict(v) for k, v in p.options.items()},
-    )
+    options = {k: dict(v) for k, v in p.options.items()}
+    return _fields(MethodDoc, p, name=name, id=p.id, latest=is_latest, options=options)
 
 
 def plugins_doc(loaded: Any, kind: str | None = None) -> PluginsDoc:
     """The components of a `LoadedPlugins` (only `kind`'s when given)."""
     components = [
-        ComponentDoc(
-            kind=e.kind,
-            name=e.name,
-            plugin=e.plugin,
-            distribution=e.distribution,
-            plugin_version=e.version,
-            description=e.description,
-        )
-        for e in loaded.registry
-        if kind is None or e.kind == kind
+        _fields(ComponentDoc, e, plugin_version=e.version) for e in loaded.registry if kind is None or e.kind == kind
     ]
     return PluginsDoc(components=components, failures=[str(f) for f in loaded.failures])
 
 
 def scenarios_doc(scenarios: list[Any]) -> ScenariosDoc:
-    return ScenariosDoc(
-        scenarios=[
-            ScenarioDoc(name=s.name, n_objects=s.n_objects, n_instances=s.n_instances, description=s.description)
-            for s in scenarios
-        ]
-    )
+    return ScenariosDoc(scenarios=[_fields(ScenarioDoc, s) for s in scenarios])

@@ -21,22 +21,45 @@ def _label(path: Path) -> str:
     return str(path.relative_to(REPO))
 
 
-@pytest.mark.parametrize("doc", DOCS, ids=_label)
-def test_documented_commands_run_as_documented(doc, tmp_path):
+#: files whose commands run at once (each file's in order, in its own folder)
+PARALLEL_FILES = 2
+
+
+def _run_file(doc: Path, root: Path) -> list[str]:
+    """Run one file's blocks in order; the problems found (empty: as documented)."""
     runnable = [b for b in blocks(doc) if b.skip_reason is None]
-    if not runnable:
-        pytest.skip(f"{_label(doc)} has no runnable shell blocks")
-    session = Session(workdir(REPO, tmp_path), environment(), COMMAND_TIMEOUT)
+    session = Session(workdir(REPO, root), environment(), COMMAND_TIMEOUT)
     for block in runnable:
         if block.file is not None:
             session.write(block)
         for command in block.commands():
             where = f"{_label(doc)}:{command.line}: $ {command.text}"
             code, output = session.run(command)
-            if command.check_exit:
-                assert code == 0, f"{where}\nexited {code}:\n{output[-3000:]}"
+            if command.check_exit and code != 0:
+                return [f"{where}\nexited {code}:\n{output[-3000:]}"]
             missing = missing_lines(command.expected, output)
-            assert not missing, f"{where}\ndocumented output not printed: {missing}\ngot:\n{output[-3000:]}"
+            if missing:
+                return [f"{where}\ndocumented output not printed: {missing}\ngot:\n{output[-3000:]}"]
+    return []
+
+
+@pytest.fixture(scope="module")
+def doc_results(tmp_path_factory) -> dict[Path, list[str]]:
+    """Every file's commands, PARALLEL_FILES files at a time (the commands mostly wait for
+    Python to start), so the docs test stays a few minutes on two cores."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(PARALLEL_FILES) as pool:
+        futures = {doc: pool.submit(_run_file, doc, tmp_path_factory.mktemp(doc.stem)) for doc in DOCS}
+        return {doc: f.result() for doc, f in futures.items()}
+
+
+@pytest.mark.parametrize("doc", DOCS, ids=_label)
+def test_documented_commands_run_as_documented(doc, doc_results):
+    if not any(b.skip_reason is None for b in blocks(doc)):
+        pytest.skip(f"{_label(doc)} has no runnable shell blocks")
+    problems = doc_results[doc]
+    assert not problems, problems[0]
 
 
 def test_not_run_blocks_say_why():
