@@ -100,16 +100,8 @@ def plan(
 
         the_viewer = create_viewer(viewer)
     task = load_task(task_file)
-    components = {
-        k: v
-        for k, v in {
-            "optimizer": optimizer,
-            "sequencer": sequencer,
-            "transit_planner": transit,
-            "clearing": clearing,
-        }.items()
-        if v is not None
-    }
+    chosen = {"optimizer": optimizer, "sequencer": sequencer, "transit_planner": transit, "clearing": clearing}
+    components = {k: v for k, v in chosen.items() if v is not None}
     options = parse_options(option)
     profiler = None
     if profile is not None:
@@ -138,7 +130,7 @@ def plan(
             outputs.commit()
             _print_records(records, result, human)
             if as_json:
-                written = {"records": str(records)} if records is not None else {}
+                written = _written({"records": records, "profile": profile}, human)
                 emit_json(plan_summary_doc(result, task, task_file, budget, written))
             raise typer.Exit(1)
         p = result.plan
@@ -154,20 +146,23 @@ def plan(
                 the_viewer.export_html(task, p, tmp, overwrite=True)
         outputs.commit()
     _print_records(records, result, human)
-    written = {}
-    for path, what, key in (
-        (output, "plan", "plan"),
-        (trajectory, "trajectory", "trajectory"),
-        (html, "HTML view", "html"),
-        (records, "", "records"),
-        (profile, "", "profile"),
-    ):
-        if path is not None:
-            written[key] = str(path)
-            if what:
-                human.print(f"{what} written to {path}", markup=False)
+    paths = {"plan": output, "trajectory": trajectory, "html": html, "records": records, "profile": profile}
+    written = _written(paths, human)
     if as_json:
         emit_json(plan_summary_doc(result, task, task_file, budget, written))
+
+
+#: how `plan` announces each file it wrote (records and the profile say so themselves)
+WRITTEN_LABELS = {"plan": "plan", "trajectory": "trajectory", "html": "HTML view"}
+
+
+def _written(paths: dict[str, Path | None], console) -> dict[str, str]:
+    """The files written, by key, for the JSON summary; each announced on `console`."""
+    done = {key: str(path) for key, path in paths.items() if path is not None}
+    for key, path in done.items():
+        if key in WRITTEN_LABELS:
+            console.print(f"{WRITTEN_LABELS[key]} written to {path}", markup=False)
+    return done
 
 
 def default_plan_path(task_file: str, folder: Path | None = None) -> Path:
