@@ -176,3 +176,23 @@ def test_cost_landscape_matches_the_plans_prerelocation(task_and_plan):
     with_seeds = plan.model_copy(update={"meta": plan.meta.model_copy(update={"optimizer_records": records})})
     seeds = cost_landscape(task, with_seeds, resolution=0.2).seeds
     assert [(k, p.tolist()) for k, p in seeds] == [("SC+S", [1.0, 2.0, 0.0])]
+
+
+def test_figure_has_axes_in_metres_and_an_optional_grid(task_and_plan, tmp_path):
+    """Ticks every 0.5 m across the 4 x 5.2 m room, labelled x (m) and y (m); --grid draws
+    the metre grid; --no-axes leaves the bare picture; --grid needs the axes."""
+    task, plan = task_and_plan
+    fig, ax = figure(task, plan)
+    assert ax.axison and ax.get_xlabel() == "x (m)" and ax.get_ylabel() == "y (m)"
+    ticks = [t for t in ax.get_xticks() if 0 <= t <= 4.0]
+    assert ticks == [0.5 * k for k in range(9)]
+    assert not any(line.get_visible() for line in ax.get_xgridlines())
+    _, gridded = figure(task, plan, grid=True)
+    assert all(line.get_visible() for line in gridded.get_xgridlines())
+    _, bare = figure(task, plan, axes=False)
+    assert not bare.axison
+    task_file = EXAMPLES / "tasks" / "three_blocks.yaml"
+    ok = run_cli("draw", task_file, "-o", tmp_path / "g.png", "--grid")
+    assert ok.exit_code == 0 and (tmp_path / "g.png").is_file()
+    refused = run_cli("draw", task_file, "-o", tmp_path / "h.png", "--grid", "--no-axes")
+    assert refused.exit_code == 2 and "--grid needs the axes" in refused.stderr
