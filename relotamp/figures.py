@@ -8,6 +8,7 @@ The scene names are re-exported here for callers of `relotamp.figures`.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -16,11 +17,9 @@ import numpy as np
 from relotamp.errors import InputError
 from relotamp.scene import (
     GRAPH_COLOURS,
-    GRAPH_LABELS,
     LANDSCAPE_CMAP,
     PALETTE,
     PATH_COLOURS,
-    PATH_LABELS,
     SEED_COLOUR,
     Landscape,
     Scene,
@@ -69,15 +68,18 @@ def figure(
     title: str | None = None,
     width: float = 5.0,
     arrows: bool = False,
+    axes: bool = True,
+    grid: bool = False,
 ):
-    """A matplotlib (Figure, Axes) of the scene, in data coordinates = metres.
+    """A matplotlib (Figure, Axes) of the scene, in data coordinates = metres; `axes`
+    labels both axes in metres (ticks every 0.5 or 1 m), `grid` adds a metre grid.
 
     The axes keep an equal aspect; `fig.dpi` and `ax.transData` map metres to pixels of a
     PNG saved at that dpi without a tight bounding box (as `draw` does).  `arrows` draws
     each object's start-goal connection as an arrow towards the goal (scenario pictures)."""
     if scene is None:
         scene = build_scene(task, plan, graph=graph, infeasible=infeasible, landscape=landscape)
-    fig, ax, bar_band = _axes(scene, legend, width)
+    fig, ax, bar_band = _axes(scene, legend, width, axes, grid)
     _room(ax, scene)
     if scene.landscape is not None:
         _landscape(fig, ax, scene.landscape)
@@ -96,24 +98,46 @@ def figure(
     return fig, ax
 
 
-def _axes(scene: Scene, legend: bool, width: float):
-    """A figure sized to the room (plus bands below for the legend and a colour bar)."""
+#: inches around the room for the tick labels of `axes=True`: left, bottom, right, top
+AXIS_BANDS = (0.45, 0.38, 0.12, 0.05)
+
+
+def _axes(scene: Scene, legend: bool, width: float, axes: bool = True, grid: bool = False):
+    """A figure sized to the room (plus bands below for the legend and a colour bar, and
+    around it for the metre axes)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.ticker import MultipleLocator
 
     x0, y0, x1, y1 = scene.bounds
     w, h = x1 - x0 + 2 * MARGIN, y1 - y0 + 2 * MARGIN
     bar_band = 0.6 if scene.landscape is not None else 0.0  # inches for the landscape's colour bar
     band = (0.75 if legend else 0.0) + bar_band
-    fig_h = width * h / w + band
+    left, below, right, top = AXIS_BANDS if axes else (0.0, 0.0, 0.0, 0.0)
+    ax_w = width - left - right
+    ax_h = ax_w * h / w
+    # a height of whole 1/50 inches (the slack above the room): whole pixels at 50, 100, 150, … dpi
+    fig_h = math.ceil((ax_h + band + below + top) * 50 - 1e-9) / 50
     fig = Figure(figsize=(width, fig_h), dpi=150)
     FigureCanvasAgg(fig)  # the Agg backend, without pyplot's global state
-    bottom = band / fig_h
-    ax = fig.add_axes((0.0, bottom, 1.0, 1.0 - bottom))
+    ax = fig.add_axes((left / width, (band + below) / fig_h, ax_w / width, ax_h / fig_h))
     ax.set_xlim(x0 - MARGIN, x1 + MARGIN)
     ax.set_ylim(y0 - MARGIN, y1 + MARGIN)
     ax.set_aspect("equal", adjustable="box")
-    ax.set_axis_off()
+    if not axes:
+        ax.set_axis_off()
+        return fig, ax, bar_band
+    step = 0.5 if max(x1 - x0, y1 - y0) <= 6 else 1.0
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_locator(MultipleLocator(step))
+    ax.tick_params(labelsize=6, length=2, pad=1.5, colors=PALETTE["label"])
+    ax.set_xlabel("x (m)", fontsize=7, labelpad=1, color=PALETTE["label"])
+    ax.set_ylabel("y (m)", fontsize=7, labelpad=1, color=PALETTE["label"])
+    for spine in ax.spines.values():
+        spine.set_linewidth(0.4)
+    if grid:
+        ax.grid(True, color=PALETTE["label"], alpha=0.2, lw=0.4, zorder=0.6)
+        ax.set_axisbelow(False)
     return fig, ax, bar_band
 
 
@@ -242,25 +266,20 @@ def _legend(fig, scene: Scene, bar_band: float) -> None:
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    handles = [
-        Patch(facecolor=PALETTE["object_start"], edgecolor=PALETTE["object_edge"], label="object (start)"),
-        Patch(facecolor=PALETTE["object_goal"], edgecolor=PALETTE["goal_edge"], label="goal"),
-        Patch(facecolor=PALETTE["robot"], edgecolor=PALETTE["robot_edge"], label="robot (start)"),
-    ]
-    kinds = sorted({t.kind for t in scene.paths}, key=list(PATH_COLOURS).index)
-    handles += [Line2D([], [], color=PATH_COLOURS[k], lw=1.6, label=PATH_LABELS[k]) for k in kinds]
-    if scene.prerelocations:
-        handles.append(
-            Patch(facecolor="none", edgecolor=PALETTE["prerelocation_pose"], ls="--", label="prerelocation pose")
-        )
-    gkinds = sorted({e.kind for e in scene.graph_edges}, key=list(GRAPH_COLOURS).index)
-    handles += [Line2D([], [], color=GRAPH_COLOURS[k], lw=1.0, label="PT-graph: " + GRAPH_LABELS[k]) for k in gkinds]
-    land = scene.landscape
-    if land is not None:
-        star = Line2D([], [], marker="*", color="white", mec="black", lw=0, ms=8, label="prerelocation o_pre (optimum)")
-        handles.append(star)
-        if land.seeds:
-            handles.append(Line2D([], [], marker="X", color=SEED_COLOUR, mec="white", lw=0, ms=7, label="seeds"))
+    from relotamp.scene.legend import legend_entries
+
+    handles = []
+    for e in legend_entries(scene):
+        if e.kind == "patch":
+            handles.append(Patch(facecolor=e.colour, edgecolor=e.edge, label=e.label))
+        elif e.kind == "dashed":
+            handles.append(Patch(facecolor="none", edgecolor=e.colour, ls="--", label=e.label))
+        elif e.kind == "line":
+            lw = 1.0 if e.label.startswith("PT-graph") else 1.6
+            handles.append(Line2D([], [], color=e.colour, lw=lw, label=e.label))
+        else:
+            size = 8 if e.marker == "*" else 7
+            handles.append(Line2D([], [], marker=e.marker, color=e.colour, mec=e.edge, lw=0, ms=size, label=e.label))
     fig.legend(
         handles=handles,
         loc="lower center",
@@ -287,6 +306,8 @@ def draw(
     width: float = 5.0,
     dpi: int = 150,
     arrows: bool = False,
+    axes: bool = True,
+    grid: bool = False,
 ) -> Path:
     """Write a PNG (or any matplotlib format, by suffix) figure of the scene to `path`.
 
@@ -311,6 +332,8 @@ def draw(
         title=title,
         width=width,
         arrows=arrows,
+        axes=axes,
+        grid=grid,
     )
     path.parent.mkdir(parents=True, exist_ok=True)
     try:
