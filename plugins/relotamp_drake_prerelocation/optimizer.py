@@ -252,13 +252,15 @@ class DrakePrerelocation(PrerelocationOptimizer):
                 )
             )
         centres, radii = ctx.bounding_discs(state.poses)
+        fixed_c, fixed_r = ctx.fixed_discs()  # fixed obstacles: discs after the objects'
+        n = len(ctx.names)
         geo = _Geometry(
             box=box,
             room=(xmin + m, ymin + m, xmax - m, ymax - m),
             bodies=bodies,
-            obstacles=centres,
-            obstacle_radii=radii,
-            others=[i for i in range(len(ctx.names)) if i != obj],
+            obstacles=np.concatenate([centres, fixed_c]) if len(fixed_r) else centres,
+            obstacle_radii=np.concatenate([radii, fixed_r]) if len(fixed_r) else radii,
+            others=[i for i in range(n) if i != obj] + list(range(n, n + len(fixed_r))),
         )
         run.geometry_key, run.geometry = key, geo
         return geo

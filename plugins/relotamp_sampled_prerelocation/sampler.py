@@ -59,12 +59,12 @@ class AxisSampledPrerelocation(PrerelocationOptimizer):
         key = (state.key(), obj)
         if memo.get("key") == key:
             return memo["tables"]
-        from relotamp.geometry import polygons_inside_rect, polygons_overlap
+        from relotamp.geometry import polygons_overlap
 
         poses, dist = self.candidate_poses(ctx, state, obj)
         verts = np.stack([ctx.vertices_at(obj, p) for p in poses])
         others = [i for i in range(len(ctx.names)) if i != obj]
-        fits = polygons_inside_rect(verts, ctx.bounds, ctx.margin)
+        fits = ctx.fits_room(verts)  # walls, boundary and fixed obstacles
         if others:
             fits &= ~polygons_overlap(verts, ctx.obstacle_vertices(state)[others], ctx.margin).any(axis=1)
         poses, dist = poses[fits], dist[fits]

@@ -29,6 +29,7 @@ from relotamp.geometry.collision import (
 )
 from relotamp.geometry.footprint import RobotFootprint
 from relotamp.geometry.polygon import ConvexPolygon
+from relotamp.geometry.room import FixedScene
 from relotamp.geometry.se2 import FloatArray
 
 MAX_SAMPLE_SPACING = 0.02
@@ -43,8 +44,10 @@ class SweepChecker:
 
     `bounds` = (xmin, ymin, xmax, ymax) of the workspace, m.  `obstacles`: world polygons
     (M, K, 2), CCW, of the *other* objects (a list of (K_i, 2) arrays with different K is
-    padded).  `margin`: required clearance (m) from both the walls and every obstacle, for the
-    robot footprint and for the carried object.  `max_spacing`: the largest path sample
+    padded).  `fixed`: the room's fixed pieces (`relotamp.geometry.room`: obstacles, map
+    cells, the outside of a non-rectangular boundary), which count like the walls: a pose
+    near one is not inside.  `margin`: required clearance (m) from the walls, the fixed
+    pieces and every obstacle, for the robot footprint and for the carried object.  `max_spacing`: the largest path sample
     spacing the caller may use, at most `MAX_SAMPLE_SPACING`.  Use `dataclasses.replace` to
     get a checker for a changed scene.
     """
@@ -54,6 +57,7 @@ class SweepChecker:
     obstacles: FloatArray = field(default_factory=lambda: np.zeros((0, 4, 2)))
     margin: float = 0.0
     max_spacing: float = MAX_SAMPLE_SPACING
+    fixed: FixedScene | None = None
     _batch: PolygonBatch = field(init=False, repr=False)
     _limits: tuple[FloatArray, FloatArray] = field(init=False, repr=False)
 
@@ -142,11 +146,14 @@ class SweepChecker:
         return free.reshape(batch)
 
     def _inside(self, parts: list[PolygonBatch]) -> np.ndarray:
-        """(P,) bool: every part inside the workspace with clearance `margin`."""
+        """(P,) bool: every part inside the workspace (walls and fixed pieces) with clearance
+        `margin`."""
         lo, hi = self._limits
         free = parts[0].inside_rect(lo, hi)
         for part in parts[1:]:
             free &= part.inside_rect(lo, hi)
+        if self.fixed is not None:
+            free = self.fixed.clear(parts, self.margin, free)
         return free
 
     def _hits(self, parts: list[PolygonBatch]) -> np.ndarray:

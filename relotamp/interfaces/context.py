@@ -21,6 +21,7 @@ import numpy as np
 
 if TYPE_CHECKING:
     from relotamp.geometry import ConvexPolygon, RobotFootprint
+    from relotamp.geometry.room import Room
     from relotamp.interfaces.clearing import ObstacleClearing
     from relotamp.interfaces.motion_primitive import MotionPrimitive
     from relotamp.interfaces.prerelocation import (
@@ -76,7 +77,12 @@ class PlanningContext(Protocol):
     polygons: list[ConvexPolygon]  # object shapes, by index
     footprint: RobotFootprint
     robot_vertices: np.ndarray  # (4, 2) robot footprint in its own frame
-    bounds: tuple[float, float, float, float]  # workspace (xmin, ymin, xmax, ymax), m
+    bounds: tuple[float, float, float, float]  # workspace bounding box (xmin, ymin, xmax, ymax), m
+    #: what never moves (`relotamp.geometry.room.Room`): the boundary and the fixed pieces
+    #: (obstacles, occupied map cells, the box outside a non-rectangular boundary); every
+    #: check below treats the pieces like walls
+    room: Room
+    fixed_vertices: np.ndarray  # (F, K, 2) world vertices of the fixed pieces (F = 0: none)
     resolution: float  # map resolution (m)
     rho_push: float  # minimum turning radius while pushing (m)
     rho_transit: float  # minimum turning radius in transit (m)
@@ -123,6 +129,15 @@ class PlanningContext(Protocol):
         """Bounding-disc centres (n, 2) and radii (n,) of objects `rows` at `poses`."""
         ...
 
+    def fixed_discs(self) -> tuple[np.ndarray, np.ndarray]:
+        """Centres (d, 2) and radii (d,) of discs covering the fixed pieces near free space
+        (for disc-based clearance constraints; empty without fixed pieces)."""
+        ...
+
+    def fits_room(self, vertices: np.ndarray) -> np.ndarray:
+        """(N,) are polygons (N, K, 2) inside the room (walls and fixed pieces, with `margin`)?"""
+        ...
+
     def X_RO(self, obj: int, face: int) -> np.ndarray:
         """Pose of object `obj` in the robot frame when pushed on `face`."""
         ...
@@ -163,5 +178,6 @@ class PlanningContext(Protocol):
         ...
 
     def transit(self, start: np.ndarray, goal: np.ndarray, state: WorldState) -> TransitResult:
-        """A transit from `start` to `goal` in `state` (memoised, counted in the statistics)."""
+        """A transit from `start` to `goal` in `state` (memoised, counted in the statistics).
+        Its query's `obstacle_polygons` are the objects then the fixed pieces."""
         ...

@@ -20,6 +20,9 @@ class TransitQuery:
     pose is inside the workspace and overlaps no object; it is the exact check and already
     includes the safety margin.  `bounds` is (xmin, ymin, xmax, ymax) of the workspace in
     metres; `radius` the minimum turning radius ρ_np; `resolution` the map resolution.
+    `obstacle_polygons` (M, K, 2) are every obstacle a planner may build a map or heuristic
+    from: the objects, then the room's fixed pieces (obstacles, occupied map cells, the
+    bounding box outside a non-rectangular boundary).
     """
 
     start: np.ndarray

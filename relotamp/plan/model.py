@@ -202,7 +202,8 @@ def task_hash(task) -> str:
     problem planned with another budget or seed; so are the robot's driving limits
     (`Robot.DRIVING_FIELDS`: speeds, acceleration, steering limit and rate), which time and
     track a plan but do not change it, so plans made before those fields existed still
-    match their task."""
+    match their task.  The room's newer fields (boundary, map, obstacles) count only when
+    given."""
     import hashlib
     import json
 
@@ -211,6 +212,16 @@ def task_hash(task) -> str:
     exclude = {"name": True, "planner": True, "robot": set(Robot.DRIVING_FIELDS)}
     data = task.model_dump(mode="json", exclude=exclude)
     data["assignment"] = task.resolved_assignment()
+    # fields newer than the hash: left out at their defaults, so that older tasks keep
+    # their hash; a map stands for its content (image and settings), not its file name
+    ws = data["workspace"]
+    for key in ("boundary", "map"):
+        if ws.get(key) is None:
+            ws.pop(key, None)
+    if task.workspace.occupancy is not None:
+        ws["map"] = task.workspace.occupancy.digest
+    if not data.get("obstacles"):
+        data.pop("obstacles", None)
     canonical = json.dumps(data, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canonical.encode()).hexdigest()
 

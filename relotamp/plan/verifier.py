@@ -23,6 +23,9 @@ collision       the robot footprint and the carried object overlap no other obje
                 sample (<= `spacing` apart, end points included); robot-carried contact is
                 expected and ignored; touching is not overlapping
 workspace       the footprint, the carried object and every object stay inside the room
+                (its bounding box, and its boundary polygon when it has one)
+obstacle        the footprint and the carried object overlap no fixed obstacle and no
+                occupied cell of the task's map (touching is allowed)
 goal            every object ends within position_tol / heading_tol of its assigned goal
                 (heading modulo the shape's symmetry, or against the goal's explicit
                 `orientations` when given)
@@ -66,6 +69,7 @@ from relotamp.plan.rules.plan_level import (
 from relotamp.plan.rules.pushes import push_target, track_push, transit_field_violations
 from relotamp.plan.rules.sweeps import sweep_violations
 from relotamp.plan.trajectory import sample_plan
+from relotamp.task.room import room_of
 from relotamp.plan.violations import (
     ANGLE_TOL,
     CONTACT_TOL,
@@ -181,5 +185,7 @@ def _check_actions(task, plan: Plan, samples, polys, state, loose, per_action) -
                 state[carried] = X_carried[-1].copy()
                 last_moved[names[carried]] = ai
         if len(P):
-            out += sweep_violations(ai, P, seg_of, s_of, footprint, names, polys, state, carried, X_carried, loose)
+            out += sweep_violations(
+                ai, P, seg_of, s_of, footprint, names, polys, state, carried, X_carried, loose, room_of(task)
+            )
     return last_moved

@@ -29,6 +29,7 @@ RULES = (
     "object-moved",
     "collision",
     "workspace",
+    "obstacle",
     "goal",
     "metrics",
     "malformed",

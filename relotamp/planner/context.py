@@ -145,6 +145,14 @@ def timed(name: str):
     return wrap
 
 
+@functools.lru_cache(maxsize=16)
+def fixed_cover(room) -> tuple[np.ndarray, np.ndarray]:
+    """`relotamp.geometry.room.disc_cover` of a room, memoised (rooms are frozen)."""
+    from relotamp.geometry.room import disc_cover
+
+    return disc_cover(room)
+
+
 @dataclass
 class PlanningContext:
     """The task in the planner's terms, the components, the budget and the statistics."""
@@ -178,6 +186,11 @@ class PlanningContext:
         self.footprint = RobotFootprint(rear=t.robot.rear, front=t.robot.front, width=t.robot.width)
         self.robot_vertices = self.footprint.polygon.vertices
         self.bounds = t.workspace.bounds
+        from relotamp.task.room import room_of
+
+        self.room = room_of(t)
+        self.fixed_vertices = self.room.fixed_vertices
+        self._fixed_scene = self.room.scene  # None for the plain empty rectangle
         self.resolution = t.workspace.resolution
         self.rho_push = t.robot.rho_push
         self.rho_transit = t.robot.rho_transit
@@ -254,6 +267,21 @@ class PlanningContext:
             radii.append(r)
         return np.array(centres, dtype=float).reshape(-1, 2), np.array(radii, dtype=float)
 
+    def fixed_discs(self) -> tuple[np.ndarray, np.ndarray]:
+        """Discs covering the fixed pieces where they border free space (see the protocol)."""
+        return fixed_cover(self.room)
+
+    def fits_room(self, vertices: np.ndarray) -> np.ndarray:
+        """(N,) polygons (N, K, 2) inside the room: the walls and the fixed pieces, `margin`."""
+        from relotamp.geometry import polygons_inside_rect, polygons_overlap
+
+        V = np.asarray(vertices, dtype=float)
+        ok = polygons_inside_rect(V, self.bounds, self.margin)
+        if len(self.fixed_vertices) and ok.any():
+            idx = np.flatnonzero(ok)
+            ok[idx] = ~polygons_overlap(V[idx], self.fixed_vertices, self.margin).any(axis=1)
+        return ok
+
     def X_RO(self, obj: int, face: int) -> np.ndarray:
         return self.footprint.object_offset_in_robot(self.polygons[obj], face)
 
@@ -299,7 +327,9 @@ class PlanningContext:
         key = state.poses.tobytes()
         cached = self._checker_memo.get(key)
         if cached is None:
-            cached = SweepChecker(self.bounds, self.footprint, self.obstacle_vertices(state), self.margin)
+            cached = SweepChecker(
+                self.bounds, self.footprint, self.obstacle_vertices(state), self.margin, fixed=self._fixed_scene
+            )
             if len(self._checker_memo) > 256:
                 self._checker_memo.clear()
             self._checker_memo[key] = cached
@@ -437,9 +467,18 @@ class PlanningContext:
             bounds=self.bounds,
             resolution=self.resolution,
             collision_free=self.robot_free_fn(state),
-            obstacle_polygons=self.obstacle_vertices(state),
+            obstacle_polygons=self._transit_obstacles(state),
             footprint=(self.footprint.rear, self.footprint.front, self.footprint.width),
         )
+
+    def _transit_obstacles(self, state: WorldState) -> np.ndarray:
+        """The objects of `state` then the fixed pieces, padded to one vertex count."""
+        objs = self.obstacle_vertices(state)
+        if not len(self.fixed_vertices):
+            return objs
+        from relotamp.geometry import pad_polygons
+
+        return pad_polygons([*objs, *self.fixed_vertices])
 
     def _plan_transit(self, start: np.ndarray, goal: np.ndarray, state: WorldState) -> TransitResult:
         query = self.transit_query(start, goal, state)

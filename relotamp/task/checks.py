@@ -53,10 +53,14 @@ def assignment_issues(task: Task) -> list[Issue]:
 
 def task_issues(task: Task) -> list[Issue]:
     """Every cross-field rule a task breaks (empty when the task is valid)."""
-    from relotamp.geometry import RobotFootprint, polygons_inside_rect, polygons_overlap
+    from relotamp.geometry import RobotFootprint, polygons_overlap
 
     issues: list[Issue] = []
-    for label, names in (("objects", [o.name for o in task.objects]), ("goals", [g.name for g in task.goals])):
+    for label, names in (
+        ("objects", [o.name for o in task.objects]),
+        ("goals", [g.name for g in task.goals]),
+        ("obstacles", [o.name for o in task.obstacles]),
+    ):
         for dup in _duplicates(names):
             idx = [i for i, n in enumerate(names) if n == dup]
             issues.append(
@@ -66,18 +70,13 @@ def task_issues(task: Task) -> list[Issue]:
     if issues:
         return issues  # geometry checks below need unique names and a valid assignment
 
-    bounds = task.workspace.bounds
-    w, h = task.workspace.width, task.workspace.height
     polys = [o.shape.polygon() for o in task.objects]
     start_v = [p.at(np.array(o.pose.as_tuple())) for p, o in zip(polys, task.objects, strict=True)]
-    outside = ~polygons_inside_rect(_padded(start_v), bounds)
-    for i in np.flatnonzero(outside):
+    where = _room_words(task)
+    for i in np.flatnonzero(_outside(task, _padded(start_v))):
         o = task.objects[i]
         issues.append(
-            Issue(
-                f"objects[{i}].pose",
-                f"object '{o.name}' at ({o.pose.x:.3f}, {o.pose.y:.3f}) is not inside the {w} x {h} m workspace",
-            )
+            Issue(f"objects[{i}].pose", f"object '{o.name}' at ({o.pose.x:.3f}, {o.pose.y:.3f}) is not inside {where}")
         )
     assignment = task.resolved_assignment()
     owner_of = {g: o for o, g in assignment.items()}
@@ -86,13 +85,12 @@ def task_issues(task: Task) -> list[Issue]:
     goal_v = [
         polys[obj_index[owner]].at(np.array(g.pose.as_tuple())) for g, owner in zip(task.goals, owners, strict=True)
     ]
-    outside = ~polygons_inside_rect(_padded(goal_v), bounds)
-    for gi in np.flatnonzero(outside):
+    for gi in np.flatnonzero(_outside(task, _padded(goal_v))):
         g = task.goals[gi]
         issues.append(
             Issue(
                 f"goals[{gi}].pose",
-                f"goal '{g.name}' (for object '{owners[gi]}') at ({g.pose.x:.3f}, {g.pose.y:.3f}) puts the object outside the {w} x {h} m workspace",
+                f"goal '{g.name}' (for object '{owners[gi]}') at ({g.pose.x:.3f}, {g.pose.y:.3f}) puts the object outside {where}",
             )
         )
     cap = limits.current().max_reported_issues
@@ -107,14 +105,37 @@ def task_issues(task: Task) -> list[Issue]:
     robot = task.robot
     footprint = RobotFootprint(rear=robot.rear, front=robot.front, width=robot.width).polygon
     robot_v = footprint.at(np.array(robot.start.as_tuple()))
-    if not polygons_inside_rect(robot_v[None], bounds)[0]:
+    if _outside(task, robot_v[None])[0]:
         issues.append(Issue("robot.start", "the robot footprint at its start pose is not inside the workspace"))
     hits = polygons_overlap(robot_v[None], _padded(start_v))[0]
     for i in np.flatnonzero(hits):
         issues.append(
             Issue("robot.start", f"the robot footprint at its start pose overlaps object '{task.objects[i].name}'")
         )
-    return issues
+    from relotamp.task.fixed_checks import fixed_issues
+
+    return issues + fixed_issues(task, start_v, goal_v, robot_v)
+
+
+def _room_words(task: Task) -> str:
+    """How messages name the room: 'the W x H m workspace' for the plain rectangle."""
+    ws = task.workspace
+    return f"the {ws.width} x {ws.height} m workspace" if ws.is_rectangle else "the workspace"
+
+
+def _outside(task: Task, verts: np.ndarray) -> np.ndarray:
+    """(N,) polygons (N, K, 2) not inside the room: beyond its bounding box, or overlapping
+    the part of it outside a non-rectangular boundary."""
+    from relotamp.geometry import polygons_inside_rect, polygons_overlap
+
+    out = ~polygons_inside_rect(verts, task.workspace.bounds)
+    if not task.workspace.is_rectangle:
+        from relotamp.task.room import room_of
+
+        walls = room_of(task).pieces_of("wall")
+        if walls:
+            out |= polygons_overlap(verts, _padded([w.vertices for w in walls])).any(axis=1)
+    return out
 
 
 def _padded(verts: list[np.ndarray]) -> np.ndarray:

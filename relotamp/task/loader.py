@@ -59,14 +59,19 @@ def _pydantic_issue(err: dict[str, Any], doc: Any, base_line: int | None) -> Iss
     return issue_from_error(err, _MESSAGES, line if line is not None else base_line)
 
 
-def task_from_document(data: Any, source: str, doc: Any = None, base_line: int | None = None) -> Task:
-    """Validate a parsed document (dict) into a checked `Task`, or raise `TaskFileError`."""
+def task_from_document(
+    data: Any, source: str, doc: Any = None, base_line: int | None = None, base_dir: Path | None = None
+) -> Task:
+    """Validate a parsed document (dict) into a checked `Task`, or raise `TaskFileError`.
+    `base_dir`: where `workspace.map` is found (the task file's folder; default: here)."""
     if not isinstance(data, dict):
         raise TaskFileError(
             source, [Issue("", f"a task file must be a mapping at the top level, got {type(data).__name__}", base_line)]
         )
+    base_dir = Path(".") if base_dir is None else base_dir
+    _check_map(data, source, doc, base_line, base_dir)
     try:
-        task = Task.model_validate(_plain(data))
+        task = Task.model_validate(_plain(data), context={"base_dir": str(base_dir)})
     except ValidationError as exc:
         raise TaskFileError(source, [_pydantic_issue(e, doc, base_line) for e in exc.errors()]) from None
     except ValueError as exc:  # raised by geometry inside a validator
@@ -79,6 +84,21 @@ def task_from_document(data: Any, source: str, doc: Any = None, base_line: int |
         ]
         raise TaskFileError(source, located)
     return task
+
+
+def _check_map(data: dict, source: str, doc: Any, base_line: int | None, base_dir: Path) -> None:
+    """Read `workspace.map` first, so that a bad map is reported at that field and line."""
+    ws = data.get("workspace")
+    name = ws.get("map") if isinstance(ws, dict) else None
+    if not isinstance(name, str) or not name:
+        return
+    from relotamp.task.maps import MapError, read_map_cached
+
+    try:
+        read_map_cached(base_dir / name)
+    except MapError as exc:
+        line = _line_of(doc, ("workspace", "map")) if doc is not None else base_line
+        raise TaskFileError(source, [Issue("workspace.map", str(exc), line)]) from None
 
 
 def _parse_path(path: str) -> tuple[Any, ...]:
@@ -300,14 +320,14 @@ def load_task(source: str | Path, registry=None) -> Task:
         if path.suffix.lower() == ".json":
             data = parse_json_document(text, str(path))
             try:
-                return task_from_document(data, str(path))
+                return task_from_document(data, str(path), base_dir=path.parent)
             except TaskFileError:
                 if len(text) > JSON_LINES_MAX_BYTES:
                     raise
             doc = parse_document(text, str(path))  # the same document, with line numbers
         else:
             doc = parse_document(text, str(path))
-        return task_from_document(doc, str(path), doc)
+        return task_from_document(doc, str(path), doc, base_dir=path.parent)
     from relotamp.inputs import check_input_file
 
     check_input_file(path, "task file")

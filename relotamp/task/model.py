@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationInfo, field_validator, model_validator
 
 from relotamp import limits
 from relotamp.task.angles import Angle
@@ -127,11 +127,55 @@ class Pose2(_Model):
 
 
 class Workspace(_Model):
-    """The room: a rectangle [0, width] x [0, height] in metres, origin at a corner."""
+    """The room: the rectangle [0, width] x [0, height] (m, origin at a corner), or a simple
+    polygon `boundary`, or the extent of a ROS occupancy `map` (whose occupied cells become
+    fixed geometry).  With a boundary or a map, width and height are its bounding box's
+    extent (filled in when absent)."""
 
-    width: float = Field(4.0, gt=0, description="extent along x (m)")
-    height: float = Field(5.2, gt=0, description="extent along y (m)")
+    width: float = Field(4.0, gt=0, description="extent along x (m); with a boundary or map, its bounding box's")
+    height: float = Field(5.2, gt=0, description="extent along y (m); with a boundary or map, its bounding box's")
     resolution: float = Field(0.1, gt=0, description="map resolution (m)")
+    boundary: list[tuple[float, float]] | None = Field(
+        None, description="the room as a simple polygon [[x, y], ...] (m); default: the width x height rectangle"
+    )
+    map: str | None = Field(
+        None,
+        min_length=1,
+        description="a ROS map_server map (YAML + PGM/PNG), relative to the task file: its extent is the room, "
+        "its occupied (and unknown) cells fixed obstacles",
+    )
+    #: the read `relotamp.task.maps.OccupancyMap` of `map` (None without one)
+    _map: Any = PrivateAttr(None)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _extent(cls, data: Any, info: ValidationInfo) -> Any:
+        """Fill width and height from the boundary's or the map's bounding box (and check
+        them when given), so that `bounds` is that box whatever the form."""
+        if not isinstance(data, dict) or (data.get("boundary") is None and data.get("map") is None):
+            return data
+        if data.get("boundary") is not None and data.get("map") is not None:
+            raise ValueError("give either a boundary or a map, not both")
+        data = dict(data)
+        box = None
+        if isinstance(data.get("map"), str) and data["map"]:
+            box = _read_map(data["map"], info).bounds
+        elif isinstance(data.get("boundary"), list):
+            data["boundary"] = [tuple(v) if isinstance(v, list) else v for v in data["boundary"]]
+            box = _boundary_box(data["boundary"])
+        if box is None:
+            return data  # malformed: the field validators say why
+        for key, extent in (("width", box[2] - box[0]), ("height", box[3] - box[1])):
+            given = data.get(key)
+            if isinstance(given, int | float) and not isinstance(given, bool):
+                if abs(given - extent) > 1e-9 * max(1.0, extent):
+                    source = "map" if data.get("map") else "boundary"
+                    raise ValueError(
+                        f"{key} {given:g} m does not match the {source}'s extent {extent:g} m; leave {key} out"
+                    )
+            else:
+                data[key] = float(extent)
+        return data
 
     @field_validator("width", "height")
     @classmethod
@@ -143,9 +187,65 @@ class Workspace(_Model):
     def _resolution(cls, v: float) -> float:
         return _in_range(v, "the resolution", low=limits.current().min_resolution)
 
+    @field_validator("boundary")
+    @classmethod
+    def _simple_polygon(cls, v: list[tuple[float, float]] | None) -> list[tuple[float, float]] | None:
+        if v is None:
+            return v
+        from relotamp.task.room import check_boundary
+
+        check_boundary(v)  # raises ValueError with the reason
+        return v
+
+    @model_validator(mode="after")
+    def _attach_map(self, info: ValidationInfo) -> Workspace:
+        if self.map is not None:
+            self._map = _read_map(self.map, info)
+        return self
+
+    @property
+    def occupancy(self):
+        """The `OccupancyMap` of `map`, or None."""
+        return self._map
+
     @property
     def bounds(self) -> tuple[float, float, float, float]:
+        """(xmin, ymin, xmax, ymax): the rectangle, or the boundary's or map's bounding box."""
+        if self._map is not None:
+            return self._map.bounds
+        if self.boundary is not None:
+            return _boundary_box(self.boundary)
         return (0.0, 0.0, self.width, self.height)
+
+    @property
+    def is_rectangle(self) -> bool:
+        """The plain width x height room of schema version 1 (no boundary, no map)."""
+        return self.boundary is None and self.map is None
+
+
+def _boundary_box(vertices: list[Any]) -> tuple[float, float, float, float] | None:
+    try:
+        xs = [float(v[0]) for v in vertices]
+        ys = [float(v[1]) for v in vertices]
+    except (TypeError, ValueError, IndexError):
+        return None
+    if not xs or not all(math.isfinite(q) for q in xs + ys):
+        return None
+    return (min(xs), min(ys), max(xs), max(ys))
+
+
+def _read_map(name: str, info: ValidationInfo):
+    """The map `name`, relative to the validation context's `base_dir` (the task file's
+    folder; the current directory without one).  `MapError` is a ValueError here."""
+    from pathlib import Path
+
+    from relotamp.task.maps import MapError, read_map_cached
+
+    base = Path((info.context or {}).get("base_dir", "."))
+    try:
+        return read_map_cached(base / name)
+    except MapError as exc:
+        raise ValueError(str(exc)) from None
 
 
 class Robot(_Model):
@@ -326,6 +426,16 @@ class ObjectSpec(_Model):
     pose: Pose2
 
 
+class ObstacleSpec(_Model):
+    """A fixed convex obstacle: never moved, never touched (a pillar, a shelf, a table)."""
+
+    name: str = Field(min_length=1)
+    shape: Shape = Field(
+        description="the obstacle's convex polygon, in an object's forms (0.5, {square: ..}, {vertices: ..})"
+    )
+    pose: Pose2
+
+
 class GoalSpec(_Model):
     """A goal pose; met in any accepted orientation (default: the object's symmetries)."""
 
@@ -360,6 +470,9 @@ class Task(_Model):
     robot: Robot = Field(default_factory=Robot)
     objects: list[ObjectSpec] = Field(min_length=1)
     goals: list[GoalSpec] = Field(min_length=1)
+    obstacles: list[ObstacleSpec] = Field(
+        default_factory=list, description="fixed convex obstacles; they never move and nothing may touch them"
+    )
     assignment: dict[str, str] | Literal["by_name", "by_order"] | None = Field(
         None,
         description="object name -> goal name; or 'by_name' (goal named like the object); "
@@ -374,7 +487,7 @@ class Task(_Model):
             raise ValueError(f"version must be the integer {SCHEMA_VERSION}, got {v!r}")
         return v
 
-    @field_validator("objects", "goals", mode="before")
+    @field_validator("objects", "goals", "obstacles", mode="before")
     @classmethod
     def _not_too_many(cls, v: Any, info: ValidationInfo) -> Any:
         lim = limits.current()

@@ -39,9 +39,13 @@ def sweep_violations(
     carried: int | None,
     X_carried: np.ndarray | None,
     loose: tuple[float, float, float, float],
+    room=None,
 ) -> list[Violation]:
-    """Collision and workspace violations of action `ai` (robot poses P), the other objects
-    where `state` has them; consecutive samples of one violation are one `Violation`."""
+    """Collision, workspace and obstacle violations of action `ai` (robot poses P), the
+    other objects where `state` has them and the fixed pieces of `room` (a
+    `relotamp.geometry.room.Room`); consecutive samples of one violation are one `Violation`."""
+    from relotamp.plan.rules.fixed import fixed_violations
+
     others = [j for j in range(len(names)) if j != carried]
     B = pad_polygons([polys[j].at(state[j]) for j in others]) if others else np.zeros((0, 3, 2))
     parts = [("robot footprint", transform_points(P, footprint))]
@@ -73,4 +77,7 @@ def sweep_violations(
         for k, n in runs(~inside):
             objs = () if label == "robot footprint" else (names[carried],)
             out.append(place(k, n, "workspace", f"{label} leaves the workspace", objs))
+        if room is not None and room.has_fixed:
+            who = None if label == "robot footprint" else names[carried]
+            out += fixed_violations(label, V, room.pieces, room.fixed_vertices, who, place)
     return out
