@@ -127,7 +127,16 @@ def _room(ax, scene: Scene) -> None:
     x0, y0, x1, y1 = scene.bounds
     walls = _rect(x0 - WALL, y0 - WALL, x1 + WALL, y1 + WALL)
     ax.add_patch(Polygon(walls, closed=True, facecolor=PALETTE["wall"], edgecolor="none", zorder=0))
-    ax.add_patch(Polygon(_rect(x0, y0, x1, y1), closed=True, facecolor=PALETTE["floor"], zorder=0.5))
+    floor = _rect(x0, y0, x1, y1) if scene.boundary is None else scene.boundary
+    ax.add_patch(Polygon(floor, closed=True, facecolor=PALETTE["floor"], zorder=0.5))
+    for f in scene.fixed:  # above the floor and the landscape, below paths and objects
+        if f.kind == "wall":  # already wall: the floor is the boundary polygon
+            continue
+        if f.kind == "map":
+            ax.add_patch(Polygon(f.xy, closed=True, facecolor=PALETTE["map_occupied"], edgecolor="none", zorder=0.7))
+        else:
+            style = {"facecolor": PALETTE["fixed_obstacle"], "edgecolor": PALETTE["fixed_edge"], "hatch": "////"}
+            ax.add_patch(Polygon(f.xy, closed=True, lw=0.8, zorder=2.5, **style))
 
 
 def _landscape(fig, ax, land: Landscape) -> None:
@@ -158,7 +167,8 @@ def _landscape(fig, ax, land: Landscape) -> None:
 def _graph(ax, scene: Scene) -> None:
     from matplotlib.patches import Polygon
 
-    room = Polygon(_rect(*scene.bounds), closed=True, transform=ax.transData)
+    outline = _rect(*scene.bounds) if scene.boundary is None else scene.boundary
+    room = Polygon(outline, closed=True, transform=ax.transData)
     for e in scene.graph_edges:
         if len(e.xy):
             width = 0.6 if e.kind == "infeasible" else 0.9
@@ -247,6 +257,11 @@ def _legend(fig, scene: Scene, bar_band: float) -> None:
         Patch(facecolor=PALETTE["object_goal"], edgecolor=PALETTE["goal_edge"], label="goal"),
         Patch(facecolor=PALETTE["robot"], edgecolor=PALETTE["robot_edge"], label="robot (start)"),
     ]
+    if any(f.kind == "obstacle" for f in scene.fixed):
+        style = {"facecolor": PALETTE["fixed_obstacle"], "edgecolor": PALETTE["fixed_edge"], "hatch": "////"}
+        handles.append(Patch(label="fixed obstacle", **style))
+    if any(f.kind == "map" for f in scene.fixed):
+        handles.append(Patch(facecolor=PALETTE["map_occupied"], label="occupied (map)"))
     kinds = sorted({t.kind for t in scene.paths}, key=list(PATH_COLOURS).index)
     handles += [Line2D([], [], color=PATH_COLOURS[k], lw=1.6, label=PATH_LABELS[k]) for k in kinds]
     if scene.prerelocations:

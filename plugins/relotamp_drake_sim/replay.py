@@ -50,12 +50,12 @@ def set_camera(meshcat: Any, task: Task) -> None:
     (set after the run: the visualiser's first publish resets the scene's camera)."""
     import numpy as np
 
-    x1, y1 = task.workspace.width, task.workspace.height
-    cx, cy = 0.5 * x1, 0.5 * y1
+    x0, y0, x1, y1 = task.workspace.bounds
+    cx, cy, h = 0.5 * (x0 + x1), 0.5 * (y0 + y1), y1 - y0
     meshcat.ResetRenderMode()
     meshcat.SetProperty("/Grid", "visible", False)
     meshcat.SetProperty("/Axes", "visible", False)
-    meshcat.SetCameraPose(np.array([cx, -0.12 * y1, 0.8 * y1]), np.array([cx, cy - 0.02 * y1, 0.0]))
+    meshcat.SetCameraPose(np.array([cx, y0 - 0.12 * h, 0.8 * h]), np.array([cx, cy - 0.02 * h, 0.0]))
 
 
 def write_page(meshcat: Any, path: Path, title: str, overwrite: bool) -> Path:

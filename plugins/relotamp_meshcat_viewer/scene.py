@@ -148,6 +148,7 @@ def draw_scene(meshcat, scene: Scene, *, labels: bool = True, graph_visible: boo
     {"robot": path, "objects": {name: path}, "labels": {name: (path, offset)}, "z": {...}}."""
     meshcat.Delete(ROOT)
     _draw_room(meshcat, scene.bounds)
+    _draw_fixed(meshcat, scene, labels)
     moving = _draw_objects(meshcat, scene, labels)
     _draw_robot(meshcat, scene)
     _draw_paths(meshcat, scene)
@@ -178,6 +179,26 @@ def _draw_room(meshcat, bounds) -> None:
     for side, xy in walls.items():
         V, F = prism(xy, 0.0, 0.15)
         meshcat.SetTriangleMesh(f"{ROOT}/room/walls/{side}", V, F, rgba(PALETTE["wall"]))
+
+
+#: heights of the fixed geometry: walls of a non-rectangular room and occupied map areas
+#: as the room's walls; fixed obstacles taller than any object, in their own colour
+FIXED_HEIGHT = {"wall": 0.15, "map": 0.15, "obstacle": 0.25}
+FIXED_COLOUR = {"wall": "wall", "map": "map_occupied", "obstacle": "fixed_obstacle"}
+
+
+def _draw_fixed(meshcat, scene: Scene, labels: bool) -> None:
+    """The room's fixed pieces under /relotamp/room/fixed/KIND/NAME, drawn apart from the
+    movable objects (brown and taller); never animated."""
+    for i, f in enumerate(scene.fixed):
+        V, F = prism(f.xy, 0.0, FIXED_HEIGHT[f.kind])
+        path = f"{ROOT}/room/fixed/{f.kind}/{i:04d}_{safe(f.name)}"
+        meshcat.SetTriangleMesh(path, V, F, rgba(PALETTE[FIXED_COLOUR[f.kind]]))
+        if labels and f.kind == "obstacle":
+            centre = f.xy.mean(axis=0)
+            text = f"{ROOT}/labels/fixed/{i:04d}_{safe(f.name)}"
+            if set_text(meshcat, text, f.name, PALETTE["fixed_edge"]):
+                meshcat.SetTransform(text, _pose(centre[0], centre[1], z=FIXED_HEIGHT["obstacle"] + 0.02))
 
 
 def _draw_objects(meshcat, scene: Scene, labels: bool) -> dict[str, object]:

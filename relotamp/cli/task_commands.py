@@ -38,12 +38,24 @@ def summary_table(task, source: str) -> Table:
             f"{g.pose.x:.3f}, {g.pose.y:.3f}, {g.pose.theta:.3f}",
         )
     table.caption = (
-        f"workspace {task.workspace.width:g} x {task.workspace.height:g} m @ {task.workspace.resolution:g} m · "
+        f"workspace {task.workspace.width:g} x {task.workspace.height:g} m{_room_extras(task)} @ {task.workspace.resolution:g} m · "
         f"robot start ({r.start.x:.2f}, {r.start.y:.2f}, {r.start.theta:.2f}) · ρ_push {r.rho_push:.3f} m · "
         f"ρ_transit {r.rho_transit:.3f} m · method {escape(task.planner.method)}, budget {task.planner.budget:g} s, seed {task.planner.seed}"
     )
     table.caption_justify = "left"
     return table
+
+
+def _room_extras(task) -> str:
+    """What a room has beyond the plain rectangle, for the summary line ("" for none)."""
+    ws, extras = task.workspace, []
+    if ws.map is not None:
+        extras.append(f"map {escape(ws.map)}: {len(ws.occupancy.rectangles)} occupied rectangle(s)")
+    elif ws.boundary is not None:
+        extras.append(f"{len(ws.boundary)}-vertex boundary")
+    if task.obstacles:
+        extras.append(f"{len(task.obstacles)} fixed obstacle(s)")
+    return f" ({', '.join(extras)})" if extras else ""
 
 
 @reports_errors

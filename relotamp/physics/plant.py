@@ -197,20 +197,22 @@ class _Builder:
         return gid
 
     def add_room(self) -> Any:
-        """Floor and walls on one body welded to the world (drake#24773); the floor's id."""
+        """Floor, walls and the room's fixed pieces on one body welded to the world
+        (drake#24773); the floor's id."""
         from pydrake.geometry import Box
         from pydrake.math import RigidTransform
         from pydrake.multibody.tree import SpatialInertia, UnitInertia
 
         plant = self.plant
-        W, H = self.task.workspace.width, self.task.workspace.height
+        x0, y0, x1, y1 = self.task.workspace.bounds
+        W, H, cx, cy = x1 - x0, y1 - y0, 0.5 * (x0 + x1), 0.5 * (y0 + y1)
         room = plant.AddRigidBody(ROOM, SpatialInertia(1.0, np.zeros(3), UnitInertia(1.0, 1.0, 1.0)))
         plant.WeldFrames(plant.world_frame(), room.body_frame(), RigidTransform())
         margin, thick, wall_h = 0.3, 0.2, 0.3
         floor = Box(W + 2 * margin, H + 2 * margin, 0.1)
         floor_id = self.collide(
             room,
-            RigidTransform([W / 2, H / 2, -0.05]),
+            RigidTransform([cx, cy, -0.05]),
             floor,
             "floor",
             self.props(self.mu_floor, False),
@@ -218,16 +220,36 @@ class _Builder:
             [0.92, 0.92, 0.9, 1.0],
         )
         walls = {
-            "wall_south": (Box(W + 2 * thick, thick, wall_h), [W / 2, -thick / 2, wall_h / 2]),
-            "wall_north": (Box(W + 2 * thick, thick, wall_h), [W / 2, H + thick / 2, wall_h / 2]),
-            "wall_west": (Box(thick, H, wall_h), [-thick / 2, H / 2, wall_h / 2]),
-            "wall_east": (Box(thick, H, wall_h), [W + thick / 2, H / 2, wall_h / 2]),
+            "wall_south": (Box(W + 2 * thick, thick, wall_h), [cx, y0 - thick / 2, wall_h / 2]),
+            "wall_north": (Box(W + 2 * thick, thick, wall_h), [cx, y1 + thick / 2, wall_h / 2]),
+            "wall_west": (Box(thick, H, wall_h), [x0 - thick / 2, cy, wall_h / 2]),
+            "wall_east": (Box(thick, H, wall_h), [x1 + thick / 2, cy, wall_h / 2]),
         }
         for name, (shape, p) in walls.items():
             self.collide(
                 room, RigidTransform(p), shape, name, self.props(self.mu_car, False), WALL, [0.45, 0.45, 0.5, 1.0]
             )
+        self.add_fixed(room, wall_h)
         return floor_id
+
+    def add_fixed(self, room: Any, height: float) -> None:
+        """The room's fixed pieces (`relotamp.task.room.room_of`) as convex prisms welded
+        with the walls: obstacles (owner "obstacle NAME", brown), map areas and the walls of
+        a non-rectangular boundary (owner `WALL`)."""
+        from pydrake.common import MemoryFile
+        from pydrake.geometry import Convex, InMemoryMesh
+        from pydrake.math import RigidTransform
+
+        from relotamp.task.room import room_of
+
+        for i, piece in enumerate(room_of(self.task).pieces):
+            name = f"fixed_{i}_{piece.name}"
+            mesh = InMemoryMesh(mesh_file=MemoryFile(_obj_text(piece.vertices, 0.0, height), ".obj", name))
+            obstacle = piece.kind == "obstacle"
+            owner = f"obstacle {piece.name}" if obstacle else WALL
+            rgba = [0.61, 0.48, 0.36, 1.0] if obstacle else [0.45, 0.45, 0.5, 1.0]
+            props = self.props(self.mu_car, False)
+            self.collide(room, RigidTransform(), Convex(mesh), name, props, owner, rgba)
 
     def add_block(self, spec: Any) -> tuple[Any, Any, Any]:
         """A free prism with the object's mass; (body, side geometry id, base geometry id)."""

@@ -69,7 +69,6 @@ from relotamp.plan.rules.plan_level import (
 from relotamp.plan.rules.pushes import push_target, track_push, transit_field_violations
 from relotamp.plan.rules.sweeps import sweep_violations
 from relotamp.plan.trajectory import sample_plan
-from relotamp.task.room import room_of
 from relotamp.plan.violations import (
     ANGLE_TOL,
     CONTACT_TOL,
@@ -79,6 +78,7 @@ from relotamp.plan.violations import (
     VerificationReport,
     Violation,
 )
+from relotamp.task.room import room_of
 
 __all__ = [
     "ANGLE_TOL",

@@ -16,7 +16,16 @@ from relotamp.scene.colours import (
 )
 from relotamp.scene.graph import ptgraph_content
 from relotamp.scene.landscape import cost_landscape
-from relotamp.scene.model import GraphEdge, GraphVertex, Landscape, PathTrace, PrerelocationMark, Scene, SceneObject
+from relotamp.scene.model import (
+    GraphEdge,
+    GraphVertex,
+    Landscape,
+    PathTrace,
+    PrerelocationMark,
+    Scene,
+    SceneFixed,
+    SceneObject,
+)
 
 __all__ = [
     "GRAPH_COLOURS",
@@ -32,6 +41,7 @@ __all__ = [
     "PathTrace",
     "PrerelocationMark",
     "Scene",
+    "SceneFixed",
     "SceneObject",
     "build_scene",
     "check_plan_for_task",

@@ -15,7 +15,7 @@ from relotamp.errors import InputError
 from relotamp.plan.model import second_push
 from relotamp.scene.graph import ptgraph_content
 from relotamp.scene.landscape import cost_landscape
-from relotamp.scene.model import PathTrace, PrerelocationMark, Scene, SceneObject
+from relotamp.scene.model import PathTrace, PrerelocationMark, Scene, SceneFixed, SceneObject
 
 if TYPE_CHECKING:
     from relotamp.plan.model import Plan
@@ -51,6 +51,7 @@ def build_scene(
     prerelocation of the plan (`cost_landscape`).
     """
     from relotamp.geometry import RobotFootprint
+    from relotamp.task.room import room_of
 
     assignment = task.resolved_assignment()
     objects = []
@@ -73,6 +74,9 @@ def build_scene(
         robot_body_xy=np.array(body),
         bumper_body_xy=np.array(body[[0, 1]]),
     )
+    room = room_of(task)
+    scene.boundary = room.boundary.copy()
+    scene.fixed = [SceneFixed(p.name, p.kind, p.vertices.copy()) for p in room.pieces]
     if plan is not None:
         scene.paths, scene.prerelocations = _plan_content(task, plan, spacing)
     if graph:

@@ -30,6 +30,11 @@ PALETTE: dict[str, str] = {
     "bumper": "#1f1f1f",
     "label": "#1a1a1a",
     "prerelocation_pose": "#7570b3",
+    # fixed obstacles: brown and hatched, so they never read as a movable (yellow) object;
+    # occupied map areas in the wall's colour (the map says "wall" there)
+    "fixed_obstacle": "#9c7a5b",
+    "fixed_edge": "#3b2b1d",
+    "map_occupied": "#4d4d4d",
 }
 
 #: robot path colour by action kind

@@ -22,6 +22,17 @@ class SceneObject:
 
 
 @dataclass(frozen=True)
+class SceneFixed:
+    """A fixed piece of the room: a task obstacle (`kind` "obstacle"), an occupied area of
+    its map ("map") or a convex piece of the bounding box outside a non-rectangular
+    boundary ("wall"); world outline (K, 2), convex."""
+
+    name: str
+    kind: str
+    xy: np.ndarray
+
+
+@dataclass(frozen=True)
 class PathTrace:
     """The sampled rear-axle path of one segment of one action."""
 
@@ -113,6 +124,11 @@ class Scene:
     graph_vertices: list[GraphVertex] = field(default_factory=list)
     graph_edges: list[GraphEdge] = field(default_factory=list)
     landscape: Landscape | None = None
+    #: the room's outline (N, 2), CCW: the rectangle of `bounds` unless the task gives a
+    #: boundary; the box outside it is wall
+    boundary: np.ndarray | None = None
+    #: fixed obstacles, occupied map areas and walls (drawn apart from the movable objects)
+    fixed: list[SceneFixed] = field(default_factory=list)
 
     @property
     def robot_start_xy(self) -> np.ndarray:

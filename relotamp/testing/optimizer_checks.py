@@ -117,6 +117,18 @@ def check_successes_are_verified(factory, registry=None) -> None:
         _assert_valid(case, _solve(optimizer, case))
 
 
+def check_avoids_fixed_obstacles(factory, registry=None) -> None:
+    """With a fixed pillar between the object and its goal, some face pair gets a
+    prerelocation, and every success keeps o_pre and both pushes clear of the pillar."""
+    optimizer = _fresh(factory)
+    found = False
+    for case in _cases(scenes.pillar_room(), optimizer, registry=registry):
+        result = _solve(optimizer, case)
+        _assert_valid(case, result)
+        found = found or bool(result.success)
+    assert found, "no prerelocation found for any face pair of the pillar room"
+
+
 def check_finds_a_prerelocation(factory, registry=None) -> None:
     """In the 2 x 4 m room that needs one, some (start face, goal face) pair gets a
     prerelocation."""
@@ -243,6 +255,7 @@ OPTIMIZER_CHECKS: tuple[tuple[str, Callable[..., None]], ...] = (
     ("returns-result-type", check_returns_result_type),
     ("successes-are-verified", check_successes_are_verified),
     ("finds-a-prerelocation", check_finds_a_prerelocation),
+    ("avoids-fixed-obstacles", check_avoids_fixed_obstacles),
     ("failures-have-reasons", check_failures_have_reasons),
     ("respects-deadline", check_respects_deadline),
     ("deterministic", check_deterministic),

@@ -118,6 +118,34 @@ def robot_at_pushing_pose_room() -> Task:
     )
 
 
+def pillar_room() -> Task:
+    """4 x 5.2 m with a fixed 0.5 m pillar right between A and its goal: the straight push
+    crosses it, so a plan must go around it (the pillar never moves)."""
+    return _task(
+        "conformance-pillar",
+        {
+            "robot": {"start": [1.2, 0.4, "90 deg"]},
+            "obstacles": [{"name": "pillar", "pose": [1.2, 2.6, 0.0], "shape": 0.5}],
+            "objects": _objects([("A", 1.2, 1.4)]),
+            "goals": _objects([("A", 1.2, 3.9)]),
+        },
+    )
+
+
+def l_shaped_room() -> Task:
+    """An L-shaped room (a 4 x 2.4 m arm and a 1.8 m wide column up to 5.2 m): the robot
+    starts in the arm and pushes A up the column; the corner of the L is wall."""
+    return _task(
+        "conformance-l-shaped",
+        {
+            "workspace": {"boundary": [[0, 0], [4, 0], [4, 2.4], [1.8, 2.4], [1.8, 5.2], [0, 5.2]]},
+            "robot": {"start": [3.2, 0.5, "180 deg"]},
+            "objects": _objects([("A", 0.9, 1.4)]),
+            "goals": _objects([("A", 0.9, 4.4)]),
+        },
+    )
+
+
 def context(
     task: Task,
     *,

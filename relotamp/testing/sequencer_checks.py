@@ -180,6 +180,16 @@ def check_coincident_poses(factory, registry=None) -> None:
     _assert_outcome_valid(task, ctx, outcome)
 
 
+def check_respects_fixed_geometry(factory, registry=None) -> None:
+    """In a room with a pillar across the direct push and in an L-shaped room, the
+    sequencer plans (both are easy) and the verifier accepts the plan: no push or transit
+    crosses the pillar or leaves the L."""
+    for task in (scenes.pillar_room(), scenes.l_shaped_room()):
+        ctx, outcome, _ = _run(factory, task, registry=registry)
+        assert outcome.success, f"no plan for {task.name}: {outcome.reason}"
+        _assert_outcome_valid(task, ctx, outcome)
+
+
 SEQUENCER_CHECKS: tuple[tuple[str, Callable[..., None]], ...] = (
     ("is-a-sequencer", check_is_a_sequencer),
     ("returns-search-outcome", check_returns_search_outcome),
@@ -192,4 +202,5 @@ SEQUENCER_CHECKS: tuple[tuple[str, Callable[..., None]], ...] = (
     ("all-at-goal", check_all_at_goal),
     ("boxed-in", check_boxed_in),
     ("coincident-poses", check_coincident_poses),
+    ("respects-fixed-geometry", check_respects_fixed_geometry),
 )

@@ -120,7 +120,8 @@ def prerelocation_problems(
     """Everything wrong with `result` as an answer to `problem` in `state` (empty if none).
 
     A failure needs a non-empty `reason`.  A success must have: `o_pre` a finite pose
-    with the object inside the room and overlapping no other object; a departure face
+    with the object inside the room, clear of its fixed pieces and overlapping no other
+    object; a departure face
     that exists, differs from the start face and leaves the object at its goal after P2;
     P1 from `problem.start_pose` to the arrival pose at `o_pre` (start face) and P2 from
     the departure pose at `o_pre` to `problem.goal_pose`, each ending there within 1e-6
@@ -163,6 +164,11 @@ def prerelocation_problems(
     verts = ctx.vertices_at(j, o_pre)
     if not polygons_inside_rect(verts[None], ctx.bounds, ctx.margin)[0]:
         problems.append(f"the object at o_pre {_fmt(o_pre)} is not inside the room")
+    if len(ctx.fixed_vertices):
+        fixed = polygons_overlap(verts[None], ctx.fixed_vertices, ctx.margin)[0]
+        if fixed.any():
+            names = ", ".join(ctx.room.pieces[i].name for i in np.flatnonzero(fixed))
+            problems.append(f"the object at o_pre {_fmt(o_pre)} overlaps fixed geometry of the room: {names}")
     others = [i for i in range(len(ctx.names)) if i != j]
     if others:
         hit = polygons_overlap(verts[None], ctx.obstacle_vertices(state)[others], ctx.margin)[0]
