@@ -71,6 +71,9 @@ class Scenario:
     registered: bool = field(default=False, repr=False)
     nominal_path: Path | None = field(default=None, repr=False)
     layouts: LayoutParams | None = field(default=None, repr=False)
+    #: a generated family in a room with fixed obstacles: its `relotamp.bench.fixed_rooms`
+    #: template (None: the layouts' empty 4.0 x 5.2 m room)
+    template: str | None = field(default=None, repr=False)
 
     def _check_index(self, index: int) -> None:
         if isinstance(index, bool) or not isinstance(index, int | np.integer) or not 0 <= index < self.n_instances:
@@ -84,6 +87,10 @@ class Scenario:
         index = int(index)
         if self.kind == "perturbed":
             return perturbed_task(self.name, nominal_task(self.path), index)
+        if self.kind == "layouts" and self.template is not None:
+            from relotamp.bench.fixed_rooms import generated_room_task
+
+            return generated_room_task(self.name, self.template, self._layouts, index)
         if self.kind == "layouts":
             from relotamp.bench.layouts import generated_task
 
@@ -117,6 +124,11 @@ class Scenario:
             params = self._layouts
             if not 0 <= layout < params.layouts:
                 raise InputError(f"{self.name}: layout {layout} does not exist; it has {params.layouts}")
+            if self.template is not None:
+                from relotamp.bench.fixed_rooms import base_room
+
+                base = base_room(self.template, params.seed, params.objects, layout)
+                return base.model_copy(update={"name": f"{self.name} layout {layout}"})
             return base_layout(params.seed, params.objects, layout).model_copy(
                 update={"name": f"{self.name} layout {layout}"}
             )
@@ -158,6 +170,7 @@ class _Entry:
     file: str  # relative to DATA_DIR ("" for generated families)
     nominal: str | None = None  # nominal room, relative to DATA_DIR
     objects: int = 0  # m of a generated family
+    template: str | None = None  # the fixed-obstacle room of a generated family
 
 
 #: base layouts and perturbations of each registered generated family
@@ -213,6 +226,24 @@ _REGISTRY: tuple[_Entry, ...] = (
         )
         for m in (10, 12, 13)
     ),
+    _Entry(
+        "aisle-m8-v1",
+        f"generated rooms with fixed obstacles, m = 8: a 5.2 x 6.0 m room with a 1.4 m aisle between two "
+        f"0.4 x 2.0 m shelves ({LAYOUTS} layouts x {PERTURBATIONS} perturbations, goals along the walls)",
+        "layouts",
+        "",
+        objects=8,
+        template="aisle",
+    ),
+    _Entry(
+        "pillar-l-m8-v1",
+        f"generated rooms with fixed obstacles, m = 8: an L-shaped room (5.0 x 5.4 m, the 1.8 x 2.4 m "
+        f"north-east corner walled off) with a 0.4 m pillar ({LAYOUTS} layouts x {PERTURBATIONS} perturbations)",
+        "layouts",
+        "",
+        objects=8,
+        template="pillar-l",
+    ),
 )
 #: instances of a generated scenario
 N_GENERATED = 100
@@ -228,7 +259,14 @@ def _registered(name: str) -> Scenario:
     if entry.kind == "layouts":
         params = LayoutParams(entry.objects, LAYOUTS, PERTURBATIONS, scenario_seed(name))
         return Scenario(
-            name, entry.description, params.objects, params.n_instances, "layouts", registered=True, layouts=params
+            name,
+            entry.description,
+            params.objects,
+            params.n_instances,
+            "layouts",
+            registered=True,
+            layouts=params,
+            template=entry.template,
         )
     path = DATA_DIR / entry.file
     if entry.kind == "perturbed":

@@ -102,24 +102,28 @@ def bench_graph(
     task = load_task(task_file)
     ctx = build_context(task)
     state = ctx.start_state
-    full, incremental = [], []
+    full, incremental, full_cpu, incremental_cpu = [], [], [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         graph = PTGraph(ctx, state, PushCache())
         full.append(time.perf_counter() - t0)
+        full_cpu.append(time.process_time() - c0)
         cache = graph.cache
         j = state.unarranged[0]
         moved = state.with_object(j, state.poses[j] + np.array([0.2, 0.0, 0.0]), arranged=False)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         inc = PTGraph(ctx, moved, cache)
         incremental.append(time.perf_counter() - t0)
+        incremental_cpu.append(time.process_time() - c0)
     table = Table(title=f"PT-graph of {escape(task_file)}")
-    for col in ("build", "best (ms)", "median (ms)", "edges evaluated", "re-checked", "reused", "feasible edges"):
+    columns = ("build", "best (ms)", "median (ms)", "best CPU (ms)", "edges evaluated", "re-checked", "reused")
+    for col in (*columns, "feasible edges"):
         table.add_column(col)
     table.add_row(
         "full",
         f"{1e3 * min(full):.1f}",
         f"{1e3 * float(np.median(full)):.1f}",
+        f"{1e3 * min(full_cpu):.1f}",
         str(graph.n_evaluated),
         "0",
         "0",
@@ -129,6 +133,7 @@ def bench_graph(
         f"after moving {ctx.names[j]} 0.2 m",
         f"{1e3 * min(incremental):.1f}",
         f"{1e3 * float(np.median(incremental)):.1f}",
+        f"{1e3 * min(incremental_cpu):.1f}",
         str(inc.n_evaluated),
         str(inc.n_rechecked),
         str(inc.n_reused),

@@ -12,6 +12,7 @@ from relotamp.cli import (
     bench_suite_commands,
     claims_commands,
     execute_commands,
+    map_commands,
     mushr_sim_commands,
     plan_commands,
     plan_file_commands,
@@ -62,6 +63,7 @@ def main(
 app.command("validate")(task_commands.validate)
 app.command("schema")(task_commands.schema)
 app.command("import-relopush")(task_commands.import_relopush)
+app.command("import-map")(map_commands.import_map)
 app.command("plugins")(plugin_commands.plugins)
 app.command("plan")(plan_commands.plan)
 app.command("methods")(plan_commands.methods)

@@ -150,14 +150,14 @@ class FixedScene:
         return xmin, ymin, cell, nx, ny, lower
 
     def lower_bound(self, x: FloatArray, y: FloatArray) -> FloatArray:
-        """Lower bound of the distance from points (x, y) to the pieces (0 off the grid)."""
+        """Lower bound of the distance from points (x, y) inside `bounds` to the pieces
+        (points beyond them take the nearest edge cell's: callers test the walls first)."""
         x0, y0, cell, nx, ny, lower = self._grid
-        ix = np.floor((x - x0) / cell).astype(np.intp)
-        iy = np.floor((y - y0) / cell).astype(np.intp)
-        on = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
-        out = np.zeros(x.shape)
-        out[on] = lower[ix[on], iy[on]]
-        return out
+        ix = ((x - x0) * (1.0 / cell)).astype(np.intp)
+        iy = ((y - y0) * (1.0 / cell)).astype(np.intp)
+        np.clip(ix, 0, nx - 1, out=ix)
+        np.clip(iy, 0, ny - 1, out=iy)
+        return lower[ix, iy]
 
     def clear(self, parts: list[PolygonBatch], margin: float, free: np.ndarray | None = None) -> np.ndarray:
         """(P,) bool: every part clear of every piece by `margin` (only where `free`)."""

@@ -220,3 +220,24 @@ def read_map_cached(path: str | Path) -> OccupancyMap:
             _CACHE.clear()
         found = _CACHE[key] = read_map(path)
     return found
+
+
+def map_document(occ: OccupancyMap, prefix: str = "map") -> dict[str, Any]:
+    """The map's geometry written out as task-file fields: `workspace.boundary` (its extent)
+    and one `obstacles` entry per merged rectangle (pose at its centre, its vertices around
+    it), so a map can be turned into an editable task (`relotamp import-map -o`)."""
+    x0, y0, x1, y1 = occ.bounds
+    obstacles = []
+    for i, (a, b, c, d) in enumerate(occ.rectangles.tolist()):
+        cx, cy, hx, hy = 0.5 * (a + c), 0.5 * (b + d), 0.5 * (c - a), 0.5 * (d - b)
+        verts = [
+            [round(hx, 9), round(-hy, 9)],
+            [round(hx, 9), round(hy, 9)],
+            [round(-hx, 9), round(hy, 9)],
+            [round(-hx, 9), round(-hy, 9)],
+        ]
+        obstacles.append(
+            {"name": f"{prefix}{i}", "pose": [round(cx, 9), round(cy, 9), 0], "shape": {"vertices": verts}}
+        )
+    boundary = [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]
+    return {"workspace": {"boundary": boundary}, "obstacles": obstacles}
