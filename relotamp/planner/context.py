@@ -377,7 +377,20 @@ class PlanningContext:
         blocked = blocked[0].copy()
         blocked[list(ignore)] = False
         why = sweep_failure(bool(inside[0]), blocked, self.names)
+        if not inside[0] and self._fixed_scene is not None:
+            why = self._fixed_failure(samples, carried, face) or why
         return not why, why
+
+    def _fixed_failure(self, samples: np.ndarray, carried: int | None, face: int | None) -> str:
+        """ "hits fixed obstacle NAME" (or the map area, or a wall of the boundary) for a
+        path that is not inside the room only because of fixed pieces; "" otherwise."""
+        far = (-1e9, -1e9, 1e9, 1e9)
+        pieces = SweepChecker(far, self.footprint, self.fixed_vertices, self.margin)
+        poly = None if carried is None else self.polygons[carried]
+        hit = pieces.obstacles_hit(samples.reshape(-1, 3), poly, face).any(axis=0)
+        words = {"obstacle": "fixed obstacle", "map": "occupied map area", "wall": "the wall at"}
+        names = [f"{words[p.kind]} {p.name}" for p, h in zip(self.room.pieces, hit, strict=True) if h]
+        return "hits " + ", ".join(names) if names else ""
 
     #: how far the robot must be able to back off a pushing pose for it to count as
     #: approachable (about one transit step)

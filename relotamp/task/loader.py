@@ -90,8 +90,8 @@ def _check_map(data: dict, source: str, doc: Any, base_line: int | None, base_di
     """Read `workspace.map` first, so that a bad map is reported at that field and line."""
     ws = data.get("workspace")
     name = ws.get("map") if isinstance(ws, dict) else None
-    if not isinstance(name, str) or not name:
-        return
+    if not isinstance(name, str) or not name or ws.get("boundary") is not None:
+        return  # no map, or one the model refuses ("either a boundary or a map")
     from relotamp.task.maps import MapError, read_map_cached
 
     try:

@@ -228,7 +228,9 @@ def map_document(occ: OccupancyMap, prefix: str = "map") -> dict[str, Any]:
     it), so a map can be turned into an editable task (`relotamp import-map -o`)."""
     x0, y0, x1, y1 = occ.bounds
     obstacles = []
-    for i, (a, b, c, d) in enumerate(occ.rectangles.tolist()):
+    # clipped to the extent: the slack beyond it is wall anyway, and obstacles must lie inside
+    rects = np.clip(occ.rectangles, [x0, y0, x0, y0], [x1, y1, x1, y1])
+    for i, (a, b, c, d) in enumerate(rects.tolist()):
         cx, cy, hx, hy = 0.5 * (a + c), 0.5 * (b + d), 0.5 * (c - a), 0.5 * (d - b)
         verts = [
             [round(hx, 9), round(-hy, 9)],
