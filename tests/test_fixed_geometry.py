@@ -324,3 +324,79 @@ def test_fixed_obstacle_families(family):
         assert task.obstacles and len(task.objects) == 8
     a, b = scenario.task(12), scenario.task(12)
     assert a.model_dump() == b.model_dump()  # reproducible
+
+
+# --- views, simulator and executor -----------------------------------------------------
+
+
+class _RecordingMeshcat:
+    """The few Meshcat calls the scene drawing makes, recorded (path -> colour)."""
+
+    def __init__(self):
+        self.meshes: dict[str, object] = {}
+
+    def SetTriangleMesh(self, path, V, F, rgba, *args, **kwargs):
+        self.meshes[path] = rgba
+
+    def __getattr__(self, name):  # SetTransform, SetLineSegments, Delete, ...
+        return lambda *args, **kwargs: None
+
+
+def test_the_meshcat_scene_draws_fixed_pieces_apart_from_objects():
+    from relotamp_meshcat_viewer.scene import draw_scene
+
+    from relotamp.scene import PALETTE, build_scene, hex_to_rgb
+
+    meshcat = _RecordingMeshcat()
+    draw_scene(meshcat, build_scene(load_task(EXAMPLES / "tasks/pillar_and_shelf.yaml")))
+    fixed = {p: c for p, c in meshcat.meshes.items() if p.startswith("/relotamp/room/fixed/")}
+    expected = ["obstacle/0000_pillar", "obstacle/0001_shelf", "wall/0002_wall_0_"]
+    assert sorted(p.removeprefix("/relotamp/room/fixed/") for p in fixed) == expected
+    pillar = next(c for p, c in fixed.items() if p.endswith("_pillar"))
+    block = meshcat.meshes["/relotamp/objects/b1"]
+    assert (pillar.r(), pillar.g(), pillar.b()) == pytest.approx(hex_to_rgb(PALETTE["fixed_obstacle"]))
+    assert (pillar.r(), pillar.g(), pillar.b()) != (block.r(), block.g(), block.b())
+
+
+def test_the_drake_plant_welds_the_fixed_pieces():
+    pytest.importorskip("pydrake")
+    from relotamp.physics.plant import WALL, PhysicsParams, build_model
+
+    model = build_model(load_task(EXAMPLES / "tasks/pillar_and_shelf.yaml"), PhysicsParams())
+    owners = set(model.owner.values())
+    assert {"obstacle pillar", "obstacle shelf", WALL} <= owners
+    room_bodies = {model.plant.GetBodyFromFrameId(model.scene_graph.model_inspector().GetFrameId(g)).name()
+                   for g, o in model.owner.items() if o.startswith("obstacle")}  # fmt: skip
+    assert room_bodies == {"room"}  # the body welded to the world
+
+
+def test_the_executor_halts_a_car_inside_a_fixed_obstacle():
+    from relotamp_mushr.safety import Halt, RoomBounds
+
+    task = scenes.pillar_room()
+    bounds = RoomBounds(task, margin=0.02)
+    bounds.check(np.array([1.2, 0.4, np.pi / 2]), "stopped")  # the start: fine
+    with pytest.raises(Halt, match="inside pillar"):
+        bounds.check(np.array([1.2, 2.3, np.pi / 2]), "stopped")
+
+
+def test_clearing_never_pushes_a_blocker_into_a_fixed_obstacle():
+    """In the blocked-push room A is cleared 0.3 m to the west (x = 0.7); with a post
+    standing there (and the robot unable to push A east past it) the plan clears B instead,
+    onto free floor, and the verifier accepts it."""
+    doc = scenes.blocked_push_room().model_dump(mode="json", exclude_defaults=True)
+
+    def relocations(task):
+        result = plan_task(task, method="relopush-b", budget=30)
+        assert result.success and verify_plan(task, result.plan).ok, result.message
+        return [a.object_after.as_tuple() for a in result.plan.actions if a.kind == "obstacle_relocation"]
+
+    assert relocations(task_from_document(doc, "t")) == [(0.7, 1.4, 0.0)]
+    post = {**doc, "obstacles": [{"name": "post", "pose": [0.68, 1.4, 0], "shape": 0.1}]}
+    task = task_from_document(post, "t")
+    moved = relocations(task)
+    assert moved and moved[0] != (0.7, 1.4, 0.0)
+    from relotamp.geometry import ConvexPolygon, polygons_overlap
+
+    block = ConvexPolygon.square(0.15).at(np.array(moved[0]))
+    assert not polygons_overlap(block[None], room_of(task).fixed_vertices).any()

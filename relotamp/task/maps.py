@@ -43,6 +43,7 @@ class OccupancyMap:
     and the rectangles (n, 4) of xmin, ymin, xmax, ymax (m) that cover its occupied cells."""
 
     path: str
+    image: str
     resolution: float
     origin: tuple[float, float]
     occupied: np.ndarray = field(repr=False)
@@ -199,27 +200,8 @@ def read_map(path: str | Path) -> OccupancyMap:
     rect += np.array([-COVER_SLACK, -COVER_SLACK, COVER_SLACK, COVER_SLACK])
     settings = repr(sorted((k, v) for k, v in s.items() if k != "image")).encode()
     digest = hashlib.sha256(raw + settings).hexdigest()
-    return OccupancyMap(str(path), res, (x0, y0), occupied, rect.reshape(-1, 4), s["mode"], digest)
-
-
-_CACHE: dict[tuple[str, int, int], OccupancyMap] = {}
-
-
-def read_map_cached(path: str | Path) -> OccupancyMap:
-    """`read_map`, remembered per file (path, size and modification time): loading a task
-    checks it and then builds it, and the planner, verifier and views all ask again."""
-    path = Path(path)
-    try:
-        st = path.resolve().stat()
-        key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
-    except OSError:
-        return read_map(path)  # read_map says what is wrong
-    found = _CACHE.get(key)
-    if found is None:
-        if len(_CACHE) > 32:
-            _CACHE.clear()
-        found = _CACHE[key] = read_map(path)
-    return found
+    image = str(path.parent / s["image"])
+    return OccupancyMap(str(path), image, res, (x0, y0), occupied, rect.reshape(-1, 4), s["mode"], digest)
 
 
 def map_document(occ: OccupancyMap, prefix: str = "map") -> dict[str, Any]:
@@ -243,3 +225,30 @@ def map_document(occ: OccupancyMap, prefix: str = "map") -> dict[str, Any]:
         )
     boundary = [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]
     return {"workspace": {"boundary": boundary}, "obstacles": obstacles}
+
+
+_CACHE: dict[tuple[str, int, int], tuple[tuple[int, int], OccupancyMap]] = {}
+
+
+def _stamp(path: Path) -> tuple[int, int]:
+    st = path.stat()
+    return st.st_mtime_ns, st.st_size
+
+
+def read_map_cached(path: str | Path) -> OccupancyMap:
+    """`read_map`, remembered per file (path, size and modification time of the YAML and of
+    its image): loading a task checks it and then builds it, and the planner, verifier and
+    views all ask again."""
+    path = Path(path)
+    try:
+        key = (str(path.resolve()), *_stamp(path))
+        found = _CACHE.get(key)
+        if found is not None and _stamp(Path(found[1].image)) == found[0]:
+            return found[1]
+    except OSError:
+        return read_map(path)  # read_map says what is wrong
+    occ = read_map(path)
+    if len(_CACHE) > 32:
+        _CACHE.clear()
+    _CACHE[key] = (_stamp(Path(occ.image)), occ)
+    return occ
