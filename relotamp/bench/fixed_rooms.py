@@ -18,8 +18,15 @@ from typing import Any
 
 import numpy as np
 
-from relotamp.bench.layouts import HEADINGS, LAYOUT_STREAM, PERTURB_STREAM, POINT_DRAWS, RESTARTS, LayoutParams
-from relotamp.errors import InputError
+from relotamp.bench.layouts import (
+    HEADINGS,
+    LAYOUT_STREAM,
+    PERTURB_STREAM,
+    POINT_DRAWS,
+    RESTARTS,
+    LayoutParams,
+    first_valid_room,
+)
 from relotamp.task.model import Task
 
 
@@ -134,17 +141,9 @@ def _draw(rng: np.random.Generator, template: str, m: int) -> dict[str, Any] | N
 @cache
 def base_room(template: str, seed: int, m: int, layout: int) -> Task:
     """Base layout `layout` of the `template` family with generator seed `seed` (checked)."""
-    from relotamp.task.checks import task_issues
-
     rng = np.random.default_rng([seed, LAYOUT_STREAM, layout])
-    for _ in range(RESTARTS):
-        doc = _draw(rng, template, m)
-        if doc is None:
-            continue
-        task = Task.model_validate({"name": f"{template} layout {layout}", **doc})
-        if not task_issues(task):
-            return task
-    raise InputError(f"no {template} room with {m} objects fits the generator's spacing after {RESTARTS} tries")
+    failure = f"no {template} room with {m} objects fits the generator's spacing after {RESTARTS} tries"
+    return first_valid_room(lambda: _draw(rng, template, m), f"{template} layout {layout}", failure)
 
 
 def generated_room_task(name: str, template: str, params: LayoutParams, index: int) -> Task:

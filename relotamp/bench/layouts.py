@@ -212,17 +212,25 @@ def _draw(rng: np.random.Generator, m: int) -> dict[str, Any] | None:
 @cache
 def base_layout(seed: int, m: int, layout: int) -> Task:
     """Base layout `layout` of generator seed `seed` with m objects (a checked task)."""
-    from relotamp.task.checks import task_issues
 
     rng = np.random.default_rng([seed, LAYOUT_STREAM, layout])
+    failure = f"no room with {m} objects fits the generator's spacing after {RESTARTS} tries; use fewer"
+    return first_valid_room(lambda: _draw(rng, m), f"layout {layout}", failure)
+
+
+def first_valid_room(draw, name: str, failure: str) -> Task:
+    """The first of up to RESTARTS documents `draw()` makes (None: did not fit) that is a
+    valid task, named `name`; InputError(`failure`) when none is."""
+    from relotamp.task.checks import task_issues
+
     for _ in range(RESTARTS):
-        doc = _draw(rng, m)
+        doc = draw()
         if doc is None:
             continue
-        task = Task.model_validate({"name": f"layout {layout}", **doc})
+        task = Task.model_validate({"name": name, **doc})
         if not task_issues(task):
             return task
-    raise InputError(f"no room with {m} objects fits the generator's spacing after {RESTARTS} tries; use fewer")
+    raise InputError(failure)
 
 
 def generated_task(name: str, params: LayoutParams, index: int) -> Task:

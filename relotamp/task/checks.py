@@ -73,11 +73,14 @@ def task_issues(task: Task) -> list[Issue]:
     polys = [o.shape.polygon() for o in task.objects]
     start_v = [p.at(np.array(o.pose.as_tuple())) for p, o in zip(polys, task.objects, strict=True)]
     where = _room_words(task)
-    for i in np.flatnonzero(_outside(task, _padded(start_v))):
-        o = task.objects[i]
-        issues.append(
-            Issue(f"objects[{i}].pose", f"object '{o.name}' at ({o.pose.x:.3f}, {o.pose.y:.3f}) is not inside {where}")
-        )
+
+    def at(item) -> str:
+        return f"at ({item.pose.x:.3f}, {item.pose.y:.3f})"
+
+    def object_outside(i: int) -> str:
+        return f"object '{task.objects[i].name}' {at(task.objects[i])} is not inside {where}"
+
+    issues += outside_issues(task, "objects", start_v, object_outside)
     assignment = task.resolved_assignment()
     owner_of = {g: o for o, g in assignment.items()}
     obj_index = {o.name: i for i, o in enumerate(task.objects)}
@@ -85,14 +88,12 @@ def task_issues(task: Task) -> list[Issue]:
     goal_v = [
         polys[obj_index[owner]].at(np.array(g.pose.as_tuple())) for g, owner in zip(task.goals, owners, strict=True)
     ]
-    for gi in np.flatnonzero(_outside(task, _padded(goal_v))):
-        g = task.goals[gi]
-        issues.append(
-            Issue(
-                f"goals[{gi}].pose",
-                f"goal '{g.name}' (for object '{owners[gi]}') at ({g.pose.x:.3f}, {g.pose.y:.3f}) puts the object outside {where}",
-            )
-        )
+
+    def goal_outside(i: int) -> str:
+        g = task.goals[i]
+        return f"goal '{g.name}' (for object '{owners[i]}') {at(g)} puts the object outside {where}"
+
+    issues += outside_issues(task, "goals", goal_v, goal_outside)
     cap = limits.current().max_reported_issues
     for label, items, verts in (("objects", task.objects, start_v), ("goals", task.goals, goal_v)):
         pairs = overlapping_pairs(verts)
@@ -115,6 +116,12 @@ def task_issues(task: Task) -> list[Issue]:
     from relotamp.task.fixed_checks import fixed_issues
 
     return issues + fixed_issues(task, start_v, goal_v, robot_v)
+
+
+def outside_issues(task: Task, label: str, verts: list[np.ndarray], message) -> list[Issue]:
+    """An issue at `label[i].pose` with `message(i)` for each polygon of `verts` that is not
+    inside the room (`_outside`)."""
+    return [Issue(f"{label}[{i}].pose", message(int(i))) for i in np.flatnonzero(_outside(task, _padded(verts)))]
 
 
 def _room_words(task: Task) -> str:

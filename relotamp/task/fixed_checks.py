@@ -13,20 +13,19 @@ from relotamp.errors import Issue
 def fixed_issues(task, start_v: list[np.ndarray], goal_v: list[np.ndarray], robot_v: np.ndarray) -> list[Issue]:
     """Problems with the obstacles and the map (objects' start and goal polygons given)."""
     from relotamp.geometry import polygons_overlap
-    from relotamp.task.checks import _outside, _padded
+    from relotamp.task.checks import _padded, outside_issues
     from relotamp.task.room import room_of
 
     issues: list[Issue] = []
     if task.obstacles:
         obst_v = [o.shape.polygon().at(np.array(o.pose.as_tuple())) for o in task.obstacles]
-        for i in np.flatnonzero(_outside(task, _padded(obst_v))):
-            o = task.obstacles[i]
-            issues.append(
-                Issue(
-                    f"obstacles[{i}].pose",
-                    f"obstacle '{o.name}' at ({o.pose.x:.3f}, {o.pose.y:.3f}) is not inside the workspace",
-                )
-            )
+        obstacles = task.obstacles
+
+        def message(i: int) -> str:
+            o = obstacles[i]
+            return f"obstacle '{o.name}' at ({o.pose.x:.3f}, {o.pose.y:.3f}) is not inside the workspace"
+
+        issues += outside_issues(task, "obstacles", obst_v, message)
     pieces = room_of(task).pieces_of("obstacle", "map")
     if not pieces:
         return issues
