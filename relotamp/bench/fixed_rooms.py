@@ -39,7 +39,7 @@ def _box(name: str, x: float, y: float, sx: float, sy: float) -> dict[str, Any]:
 TEMPLATES: dict[str, dict[str, Any]] = {
     "aisle": {
         "workspace": {"width": 5.2, "height": 6.0},
-        "obstacles": [_box("shelf_west", 1.7, 3.0, 0.4, 2.0), _box("shelf_east", 3.5, 3.0, 0.4, 2.0)],
+        "obstacles": [_box("shelf_west", 1.7, 3.0, 0.4, 1.6), _box("shelf_east", 3.5, 3.0, 0.4, 1.6)],
     },
     "pillar-l": {
         "workspace": {"boundary": [[0, 0], [5.0, 0], [5.0, 3.0], [3.2, 3.0], [3.2, 5.4], [0, 5.4]]},

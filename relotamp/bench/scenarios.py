@@ -229,7 +229,7 @@ _REGISTRY: tuple[_Entry, ...] = (
     _Entry(
         "aisle-m8-v1",
         f"generated rooms with fixed obstacles, m = 8: a 5.2 x 6.0 m room with a 1.4 m aisle between two "
-        f"0.4 x 2.0 m shelves ({LAYOUTS} layouts x {PERTURBATIONS} perturbations, goals along the walls)",
+        f"0.4 x 1.6 m shelves ({LAYOUTS} layouts x {PERTURBATIONS} perturbations, goals along the walls)",
         "layouts",
         "",
         objects=8,
