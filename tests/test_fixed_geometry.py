@@ -400,3 +400,30 @@ def test_clearing_never_pushes_a_blocker_into_a_fixed_obstacle():
 
     block = ConvexPolygon.square(0.15).at(np.array(moved[0]))
     assert not polygons_overlap(block[None], room_of(task).fixed_vertices).any()
+
+
+@pytest.mark.parametrize(
+    "source, first_object, robot",
+    [
+        (
+            "scenario:aisle-m8-v1#0",
+            (3.653547571975482, 1.629926585468613, 0.8426559012281439),
+            (1.2518, 5.5688, -2.8453),
+        ),
+        (
+            "scenario:pillar-l-m8-v1#0",
+            (1.014464281095568, 1.2354820501569361, 0.0972979673775692),
+            (2.5403, 1.401, 1.6815),
+        ),
+        (
+            "scenario:aisle-m8-v1#57",
+            (1.763685547342749, 1.2563613569626477, 0.07149109695508334),
+            (4.4787, 4.3745, 1.0078),
+        ),
+    ],
+)
+def test_fixed_obstacle_families_are_pinned(source, first_object, robot):
+    """The families' definition (templates, draws, seeds): a change needs new names."""
+    task = load_task(source)
+    assert task.objects[0].pose.as_tuple() == pytest.approx(first_object, abs=1e-12)
+    assert task.robot.start.as_tuple() == pytest.approx(robot, abs=1e-12)
