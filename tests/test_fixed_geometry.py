@@ -427,3 +427,44 @@ def test_fixed_obstacle_families_are_pinned(source, first_object, robot):
     task = load_task(source)
     assert task.objects[0].pose.as_tuple() == pytest.approx(first_object, abs=1e-12)
     assert task.robot.start.as_tuple() == pytest.approx(robot, abs=1e-12)
+
+
+def test_the_figure_draws_obstacles_brown_and_the_outside_of_the_boundary_as_wall(tmp_path):
+    from PIL import Image
+
+    from relotamp.figures import figure
+    from relotamp.scene import PALETTE, hex_to_rgb
+
+    task = load_task(EXAMPLES / "tasks/pillar_and_shelf.yaml")
+    fig, ax = figure(task, legend=False, labels=False, title="")
+    fig.savefig(tmp_path / "f.png")
+    img = np.asarray(Image.open(tmp_path / "f.png").convert("RGB")).astype(float)
+
+    def colour_at(x: float, y: float) -> np.ndarray:
+        col, row = ax.transData.transform([x, y])
+        return img[int(round(img.shape[0] - row)), int(round(col))]
+
+    def share_near(colour: str, centre, half: float) -> float:
+        xs = np.linspace(centre[0] - half, centre[0] + half, 9)
+        ys = np.linspace(centre[1] - half, centre[1] + half, 9)
+        ref = np.array(hex_to_rgb(colour)) * 255
+        return np.mean([np.linalg.norm(colour_at(x, y) - ref) < 40 for x in xs for y in ys])
+
+    pillar = (1.2, 2.4)  # hatched: brown between dark hatch lines, never an object's yellow or the floor
+    assert share_near(PALETTE["fixed_obstacle"], pillar, 0.15) > 0.3
+    assert share_near(PALETTE["object_start"], pillar, 0.15) == 0 and share_near(PALETTE["floor"], pillar, 0.15) == 0
+    assert share_near(PALETTE["wall"], (3.2, 4.0), 0.5) == 1.0  # the L's walled-off corner
+    assert share_near(PALETTE["floor"], (0.4, 0.5), 0.15) == 1.0  # free floor (the south-west corner)
+
+
+def test_transit_queries_carry_the_fixed_pieces_and_hybrid_astar_stays_in_the_l():
+    task = scenes.l_shaped_room()
+    ctx = build_context(task)
+    state = ctx.start_state
+    start, goal = np.array([3.2, 0.5, np.pi]), np.array([0.9, 4.0, np.pi / 2])
+    query = ctx.transit_query(start, goal, state)
+    assert len(query.obstacle_polygons) == len(ctx.names) + len(ctx.fixed_vertices)
+    result = ctx.transit(start, goal, state)
+    assert result.success, result.reason
+    ok, why = ctx.pieces_free(start, list(result.pieces), state, None, None)
+    assert ok, why
