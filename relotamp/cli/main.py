@@ -12,6 +12,7 @@ from relotamp.cli import (
     bench_suite_commands,
     claims_commands,
     execute_commands,
+    map_commands,
     mushr_sim_commands,
     plan_commands,
     plan_file_commands,
@@ -65,6 +66,7 @@ def main(
 app.command("validate", cls=Command)(task_commands.validate)
 app.command("schema", cls=Command)(task_commands.schema)
 app.command("import-relopush", cls=Command)(task_commands.import_relopush)
+app.command("import-map", cls=Command)(map_commands.import_map)
 app.command("plugins", cls=Command)(plugin_commands.plugins)
 app.command("plan", cls=Command)(plan_commands.plan)
 app.command("methods", cls=Command)(plan_commands.methods)

@@ -20,19 +20,27 @@ class LegendEntry:
     colour: str
     edge: str | None = None
     marker: str | None = None
+    hatch: str | None = None  # a patch's hatching in the figures (matplotlib's pattern)
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
 
 
 def legend_entries(scene: Scene) -> list[LegendEntry]:
-    """The entries for what `scene` shows: objects, goals, robot, each path kind present,
+    """The entries for what `scene` shows: objects, goals, robot, fixed obstacles and map
+    cells when there are any, each path kind present,
     prerelocation poses, PT-graph edge kinds, and a landscape's optimum and seeds."""
     entries = [
         LegendEntry("object (start)", "patch", PALETTE["object_start"], PALETTE["object_edge"]),
         LegendEntry("goal", "patch", PALETTE["object_goal"], PALETTE["goal_edge"]),
         LegendEntry("robot (start)", "patch", PALETTE["robot"], PALETTE["robot_edge"]),
     ]
+    if any(f.kind == "obstacle" for f in scene.fixed):
+        entries.append(
+            LegendEntry("fixed obstacle", "patch", PALETTE["fixed_obstacle"], PALETTE["fixed_edge"], hatch="////")
+        )
+    if any(f.kind == "map" for f in scene.fixed):
+        entries.append(LegendEntry("occupied (map)", "patch", PALETTE["map_occupied"]))
     kinds = sorted({t.kind for t in scene.paths}, key=list(PATH_COLOURS).index)
     entries += [LegendEntry(PATH_LABELS[k], "line", PATH_COLOURS[k]) for k in kinds]
     if scene.prerelocations:
