@@ -23,7 +23,7 @@ from relotamp.planner.planner import plan_task
 from relotamp.plugin_manager import default_registry
 from relotamp.task.loader import load_task
 from relotamp.testing import check_controller, check_registered, parametrize_controller_checks
-from relotamp.testing.controller_checks import cusp_trajectory, drive
+from relotamp.testing.controller_checks import cusp_trajectory, drive, push_arc_trajectory
 
 BUILTINS = ("pure-pursuit", "sampling-mpc")
 LIMITS = CarLimits(wheelbase=0.29, max_steering=0.34, max_steering_rate=2.0, max_speed=0.38, max_acceleration=0.73)
@@ -234,3 +234,69 @@ def test_tracker_finishes_each_run_before_the_next():
 def test_bad_options_are_rejected(name, options):
     with pytest.raises(ValueError):
         create_controller(name, **options)
+
+
+# ------------------------------------------------------------------ pure pursuit's feed-forward
+def _errors(log, traj) -> tuple[float, float]:
+    """(largest distance from the path, final heading error) of a closed-loop run."""
+    from relotamp.testing.controller_checks import _path_distance
+
+    cte = _path_distance(traj, log.poses()[:, :2]).max()
+    return float(cte), abs(float(wrap_angle(log.final.theta - traj.pose[-1, 2])))
+
+
+def _push_ending_on_an_arc():
+    """A push of 0.3 m straight and 100 deg at the pushing radius, released on the arc."""
+    from relotamp.task.model import Robot
+    from relotamp.testing.controller_checks import _plan
+
+    robot = Robot()
+    k = 1.0 / robot.rho_push
+    return time_plan(_plan((1.0, 0.5, 0.0), [(0.0, 1, 0.3), (k, 1, math.radians(100) / k)], kind="push"), robot)
+
+
+def test_feed_forward_ends_the_push_arc_on_the_path():
+    """Plain pure pursuit straightens early out of an arc and ends a push released on it
+    about 0.02 rad behind (9 mm at the block); with the feed-forward the car ends on it."""
+    traj = _push_ending_on_an_arc()
+    plain = _errors(drive(PurePursuit(feed_forward=False, align_steering=0.0), traj, LIMITS), traj)
+    ff = _errors(drive(PurePursuit(), traj, LIMITS), traj)
+    assert plain[1] > 0.015 and plain[0] > 0.001
+    assert ff[1] < 0.001 and ff[0] < 0.001
+
+
+def test_feed_forward_tracks_reverse_arcs_and_cusps():
+    traj = cusp_trajectory()
+    plain = _errors(drive(PurePursuit(feed_forward=False, align_steering=0.0), traj, LIMITS), traj)
+    ff = _errors(drive(PurePursuit(), traj, LIMITS), traj)
+    assert plain[0] > 0.003 and plain[1] > 0.02
+    assert ff[0] < 0.001 and ff[1] < 0.001
+
+
+def test_feed_forward_recovers_from_an_offset_start():
+    """The pure-pursuit correction still pulls a car that starts off the path onto it."""
+    traj = push_arc_trajectory()
+    p = traj.pose[0]
+    start = p + np.array([-0.02 * math.sin(p[2]), 0.02 * math.cos(p[2]), 0.03])
+    log = drive(PurePursuit(), traj, LIMITS, start_pose=start)
+    tail = np.array([s for s, t in zip(log.states, log.times, strict=True) if t > 0.6 * traj.duration])
+    from relotamp.testing.controller_checks import _path_distance
+
+    assert _path_distance(traj, np.array([(s.x, s.y) for s in tail])).max() < 0.002
+
+
+def test_wheels_are_turned_before_the_car_sets_off():
+    """With `align_steering` the first moving command of every run already steers within
+    the tolerance (plus one period's servo travel) of what the run wants."""
+    traj = cusp_trajectory()
+    log = drive(PurePursuit(align_steering=0.02), traj, LIMITS)
+    moving = [c.speed != 0.0 for c in log.commands]
+    starts = [i for i in range(1, len(moving)) if moving[i] and not moving[i - 1]]
+    assert len(starts) == len(traj.runs)
+    for i in starts:
+        run = next(k for k, (a, b) in enumerate(traj.runs) if np.hypot(*(log.poses()[i, :2] - traj.pose[a, :2])) < 0.02)
+        want = traj.steering[traj.runs[run, 0]]
+        assert abs(log.commands[i].steering - want) <= 0.02 + LIMITS.max_steering_rate / 50 + 0.01
+    # without it the car sets off with the old steering at the cusps
+    log0 = drive(PurePursuit(align_steering=0.0), traj, LIMITS)
+    assert log0.finished_at < log.finished_at

@@ -409,3 +409,76 @@ def test_context_transit_answers_as_the_full_search():
         assert got.pieces == full.pieces
         solved += got.success
     assert solved >= 5  # the room leaves most pushing poses reachable
+
+
+# ------------------------------------------------------------------ preferred clearance
+def _clearance_along(query: TransitQuery, result: TransitResult, squares) -> np.ndarray:
+    """Per pose of the path at 1 cm: the footprint's distance to the nearest square."""
+    from relotamp.geometry.collision import polygon_distance_paired
+
+    poses, _ = sample_pieces(query.start, list(result.pieces), 0.01)
+    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+    foot = np.stack(
+        [poses[:, :1] + c * FOOT[:, 0] - s * FOOT[:, 1], poses[:, 1:2] + s * FOOT[:, 0] + c * FOOT[:, 1]], -1
+    )
+    polys = square_polygons(squares)
+    d = [polygon_distance_paired(foot, np.repeat(p[None], len(foot), axis=0)) for p in polys]
+    return np.min(d, axis=0)
+
+
+# straight up from (1, 1) to (1, 4.2): the car's right side passes this square with 8 mm
+GRAZED = [(1.0 + W / 2 + 0.008 + HALF, 2.6, 0.0)]
+
+
+def test_preferred_clearance_keeps_away_from_an_object_the_plain_search_grazes():
+    q = make_query((1.0, 1.0, math.pi / 2), (1.0, 4.2, math.pi / 2), GRAZED, footprint=(LB, LF, W))
+    plain = HybridAStar().plan(q)
+    assert_valid_path(q, plain)
+    assert _clearance_along(q, plain, GRAZED).min() < 0.01  # the straight shot
+    wide = HybridAStar(preferred_clearance=0.02).plan(q)
+    assert_valid_path(q, wide)
+    assert _clearance_along(q, wide, GRAZED).min() >= 0.02 - 1e-9
+    assert wide.length > plain.length
+
+
+def test_preferred_clearance_falls_back_to_the_exact_search():
+    """The only way through is a gap 1 cm wider than the car on each side: no path keeps
+    2 cm, so the planner returns the exact search's path instead of failing."""
+    room = (0.0, 0.0, 2.0, 3.0)
+    gap = W + 0.02
+    row = [(x, 1.5, 0.0) for x in np.arange(HALF, 1.0 - gap / 2 - HALF + 1e-9, 2 * HALF)]
+    row += [(2.0 - x, 1.5, 0.0) for x in np.arange(HALF, 1.0 - gap / 2 - HALF + 1e-9, 2 * HALF)]
+    row += [(1.0 - gap / 2 - HALF, 1.5, 0.0), (1.0 + gap / 2 + HALF, 1.5, 0.0)]
+    q = make_query(
+        (1.0, 0.5, math.pi / 2),
+        (1.0, 2.5, math.pi / 2),
+        row,
+        bounds=room,
+        collision_free=make_collision_free(row, room),
+        footprint=(LB, LF, W),
+    )
+    plain = HybridAStar(max_expansions=2000).plan(q)
+    wide = HybridAStar(max_expansions=2000, preferred_clearance=0.02).plan(q)  # the budget: a quick test
+    assert_valid_path(q, wide)
+    assert wide.pieces == plain.pieces
+    assert wide.expansions > plain.expansions  # the clearance search was tried first
+
+
+def test_preferred_clearance_spares_the_ends_at_an_object_face():
+    """The start has the bumper at an object's face (as after a push): the clearance search
+    still finds a path (the end zones), which keeps 2 cm once the car has backed off."""
+    obj = [(1.5, 2.0 + LF + HALF, 0.0)]  # right ahead of the bumper
+    q = make_query((1.5, 2.0, math.pi / 2), (3.0, 1.0, 0.0), obj, footprint=(LB, LF, W))
+    wide = HybridAStar(preferred_clearance=0.02).plan(q)
+    assert_valid_path(q, wide)
+    poses, _ = sample_pieces(q.start, list(wide.pieces), 0.01)
+    far = np.hypot(*(poses[:, :2] - q.start[:2]).T) > 0.04
+    assert _clearance_along(q, wide, obj)[far].min() >= 0.02 - 1e-9
+
+
+def test_preferred_clearance_default_is_the_plain_search():
+    q = make_query((1.0, 1.0, math.pi / 2), (1.0, 4.2, math.pi / 2), GRAZED, footprint=(LB, LF, W))
+    assert HybridAStar().preferred_clearance == 0.0
+    assert HybridAStar().plan(q).pieces == HybridAStar(preferred_clearance=0.0).plan(q).pieces
+    with pytest.raises(ValueError):
+        HybridAStar(preferred_clearance=-0.01)

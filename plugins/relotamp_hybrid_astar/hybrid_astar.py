@@ -33,6 +33,7 @@ import numpy as np
 from relotamp import clock
 from relotamp.geometry.segments import PathPiece, integrate_pieces, sample_pieces
 from relotamp.interfaces.transit_planner import TransitPlanner, TransitQuery, TransitResult, TransitStatus
+from relotamp_hybrid_astar.clearance import clearance_query
 from relotamp_hybrid_astar.reeds_shepp import _make_path, _solve, reeds_shepp_distance, reeds_shepp_path
 
 __all__ = ["HybridAStar", "merge_pieces"]
@@ -263,6 +264,11 @@ class HybridAStar(TransitPlanner):
     shortcut : bool, default True
         After a path is found, replace its tail by a cheaper collision-free Reeds-Shepp
         shot from an earlier node where one exists.
+    preferred_clearance : float >= 0, default 0.0
+        Clearance (m) to keep from every object where one can be had: the query is first
+        searched with the footprint inflated by it (outside small zones around the start
+        and the goal, which sit at objects' faces; `clearance.py`), and only when that
+        finds nothing with the exact check, so no transit is lost.  0 is the plain search.
 
     Measured with the defaults (one core, a numpy separating-axis `collision_free` taking
     ~40 % of the time): 4 x 5.2 m room with 13 random 0.15 m squares, 600 random queries:
@@ -289,6 +295,7 @@ class HybridAStar(TransitPlanner):
         cell_size: float | None = None,
         min_step: float | None = None,
         shortcut: bool = True,
+        preferred_clearance: float = 0.0,
     ):
         self.heading_bins = _check_number("heading_bins", heading_bins, low=8, integer=True)
         if step is not None:
@@ -328,6 +335,7 @@ class HybridAStar(TransitPlanner):
         if not isinstance(shortcut, bool):
             raise TypeError(f"shortcut must be a bool, got {shortcut!r}")
         self.shortcut = shortcut
+        self.preferred_clearance = float(_check_number("preferred_clearance", preferred_clearance, low=0.0))
 
     def __repr__(self) -> str:
         opts = ", ".join(
@@ -336,7 +344,7 @@ class HybridAStar(TransitPlanner):
                 "heading_bins", "step", "cell_size", "min_step", "steering", "reverse_penalty",
                 "direction_change_penalty", "steer_penalty", "heuristic_weight",
                 "max_expansions", "analytic_expansion_every", "motion_check_spacing",
-                "validation_spacing", "grid_clearance", "shortcut",
+                "validation_spacing", "grid_clearance", "shortcut", "preferred_clearance",
             )
         )  # fmt: skip
         return f"HybridAStar({opts})"
@@ -344,16 +352,28 @@ class HybridAStar(TransitPlanner):
     # ------------------------------------------------------------------ planning
     def plan(self, query: TransitQuery, deadline: float | None = None) -> TransitResult:
         t0 = time.monotonic()
+        expansions = 0
+        wide = clearance_query(query, self.preferred_clearance) if self.preferred_clearance > 0 else None
+        if wide is not None:  # first with the clearance; the exact search only if that fails
+            search = _Search(self, wide, deadline)
+            success, pieces, reason = search.run()
+            expansions = search.expansions
+            if success or _status(success, reason) is TransitStatus.TIMED_OUT:
+                return self._result(success, pieces, reason, expansions, t0)
         search = _Search(self, query, deadline)
-        result = search.run()
+        success, pieces, reason = search.run()
+        return self._result(success, pieces, reason, expansions + search.expansions, t0)
+
+    @staticmethod
+    def _result(success: bool, pieces, reason: str, expansions: int, t0: float) -> TransitResult:
         return TransitResult(
-            success=result[0],
-            pieces=result[1],
-            length=float(sum(p.length for p in result[1])) if result[0] else float("inf"),
-            reason=result[2],
-            expansions=search.expansions,
+            success=success,
+            pieces=pieces,
+            length=float(sum(p.length for p in pieces)) if success else float("inf"),
+            reason=reason,
+            expansions=expansions,
             wall_time=time.monotonic() - t0,
-            status=_status(result[0], result[2]),
+            status=_status(success, reason),
         )
 
 
