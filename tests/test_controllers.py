@@ -15,6 +15,7 @@ from relotamp_controllers.pure_pursuit import PurePursuit, PurePursuitTracker, p
 
 from relotamp.errors import UnknownComponentError
 from relotamp.geometry.bicycle import BicycleCar
+from relotamp.geometry.segments import integrate_pieces
 from relotamp.geometry.se2 import wrap_angle
 from relotamp.interfaces import KIND_INTERFACES, CarLimits, CarState, Controller, DriveCommand, Tracker
 from relotamp.plan.timing import time_plan
@@ -300,3 +301,38 @@ def test_wheels_are_turned_before_the_car_sets_off():
     # without it the car sets off with the old steering at the cusps
     log0 = drive(PurePursuit(align_steering=0.0), traj, LIMITS)
     assert log0.finished_at < log.finished_at
+
+
+def _transit_into_push(k_transit: float, k_push: float):
+    """0.4 m of transit on `k_transit` straight into a 0.5 m push on `k_push` (no stop)."""
+    from relotamp.plan.model import Action, PathSegment, Piece, Plan, PlanMeta, compute_metrics
+    from relotamp.task.model import Pose2, Robot
+
+    start = Pose2(x=1.0, y=1.0, theta=0.3)
+    transit = PathSegment(primitive="t", start=start, pieces=[Piece(curvature=k_transit, gear=1, length=0.4)])
+    end = integrate_pieces(np.array(start.as_tuple()), np.array(k_transit), np.array(0.4))
+    face = Pose2(x=float(end[0]), y=float(end[1]), theta=float(end[2]))
+    push = PathSegment(primitive="p", start=face, pieces=[Piece(curvature=k_push, gear=1, length=0.5)])
+    actions = [Action(kind="transit", segments=[transit]), Action(kind="push", object="A", face=0, segments=[push])]
+    meta = PlanMeta(task_hash="", method="test", seed=0, wall_time=0.0, cpu_time=0.0, relotamp_version="test")
+    plan = Plan(robot_start=start, actions=actions, metrics=compute_metrics(actions), meta=meta)
+    return time_plan(plan, Robot()), end
+
+
+def test_the_car_meets_the_face_on_the_planned_pose_when_the_push_turns_the_other_way():
+    """A steering reversal at the object's face: the ramp is not begun in the transit, so
+    the car reaches the face on the transit's own path and heading (a ramp centred on the
+    face turned the car 0.01 rad early and put the block 8.6 mm sideways in Drake)."""
+    traj, face = _transit_into_push(-1 / 1.09, 1 / 1.43)
+    from relotamp.plan.tracking import PathProgress
+
+    log = drive(PurePursuit(), traj, LIMITS)
+    poses = log.poses()
+    i = int(np.argmin(np.hypot(*(poses[:, :2] - face[:2]).T)))
+    assert math.hypot(*(poses[i, :2] - face[:2])) < 0.004  # within one period's travel
+    prog, worst = PathProgress(traj), 0.0
+    for pose in poses[: i + 1]:  # the approach: heading against the path at the car's progress
+        prog.update(pose[:2])
+        if traj.action[prog.index] == 0:
+            worst = max(worst, abs(float(wrap_angle(pose[2] - prog.pose_at(np.array(prog.s))[2]))))
+    assert worst < 0.001  # 0.020 with the ramp centred on the face

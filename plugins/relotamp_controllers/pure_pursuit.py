@@ -17,8 +17,10 @@ on it -- except across the start of an action: a transit ends at the face of the
 the push then carries, and a car that begins the push's steering before it meets the face
 with a heading error that leaves the block off the bumper's centre (measured in Drake: a
 steering reversal at the face, 0.46 rad, put the block 8.6 mm sideways with the centred
-ramp, 27.6 mm with the ramp finished before the face, 0.1 mm with the ramp begun there).  At rest before a run the car first turns its wheels to the run's steering, then
-drives (`align_steering`), so a cusp does not begin with a curvature error.
+ramp, 27.6 mm with the ramp finished before the face, 0.1 mm with the ramp begun there).
+
+At rest before a run the car first turns its wheels to the run's steering, then drives
+(`align_steering`), so a cusp does not begin with a curvature error.
 """
 
 from __future__ import annotations
@@ -104,14 +106,16 @@ class PurePursuitTracker(RunTracker):
         lo = int(np.searchsorted(traj.s, s_mid, side="right"))
         # the run's last row carries the steering of the motion after the stop: left out
         hi = min(int(np.searchsorted(traj.s, s_mid + horizon, side="right")), prog.last)
+        if hi <= lo:
+            return now
         # nor across the start of another action: the car must meet an object's face on the
         # planned pose, not turned by a ramp begun early (that puts the block off the bumper)
         # (a row's steering is that of the motion leaving it: row j belongs with row j + 1)
-        other = np.flatnonzero(traj.action[lo + 1 : hi + 1] != traj.action[lo]) if hi < len(traj) else ()
+        other = np.flatnonzero(traj.action[lo + 1 : hi + 1] != traj.action[lo])
         if len(other):
             hi = lo + int(other[0])
-        if hi <= lo:
-            return now
+            if hi <= lo:
+                return now
         ahead = traj.steering[lo:hi]
         t_ahead = (traj.s[lo:hi] - s_mid) / v
         due = np.abs(ahead - state.steering) >= 2.0 * lim.max_steering_rate * t_ahead
