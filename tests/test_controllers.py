@@ -15,8 +15,8 @@ from relotamp_controllers.pure_pursuit import PurePursuit, PurePursuitTracker, p
 
 from relotamp.errors import UnknownComponentError
 from relotamp.geometry.bicycle import BicycleCar
-from relotamp.geometry.segments import integrate_pieces
 from relotamp.geometry.se2 import wrap_angle
+from relotamp.geometry.segments import integrate_pieces
 from relotamp.interfaces import KIND_INTERFACES, CarLimits, CarState, Controller, DriveCommand, Tracker
 from relotamp.plan.timing import time_plan
 from relotamp.plan.tracking import create_controller
