@@ -256,21 +256,23 @@ def _push_ending_on_an_arc():
     return time_plan(_plan((1.0, 0.5, 0.0), [(0.0, 1, 0.3), (k, 1, math.radians(100) / k)], kind="push"), robot)
 
 
-def test_feed_forward_ends_the_push_arc_on_the_path():
-    """Plain pure pursuit straightens early out of an arc and ends a push released on it
-    about 0.02 rad behind (9 mm at the block); with the feed-forward the car ends on it."""
-    traj = _push_ending_on_an_arc()
+@pytest.mark.parametrize(
+    "make, plain_worse",
+    [
+        # plain pure pursuit straightens early out of an arc and ends a push released on it
+        # about 0.02 rad behind (9 mm at the block)
+        (_push_ending_on_an_arc, (0.001, 0.015)),
+        # forward, a reverse arc, forward again
+        (cusp_trajectory, (0.003, 0.02)),
+    ],
+)
+def test_feed_forward_ends_on_the_path(make, plain_worse):
+    """(largest distance from the path, final heading error): plain pure pursuit beyond
+    `plain_worse`, the feed-forward within 1 mm and 0.001 rad."""
+    traj = make()
     plain = _errors(drive(PurePursuit(feed_forward=False, align_steering=0.0), traj, LIMITS), traj)
     ff = _errors(drive(PurePursuit(), traj, LIMITS), traj)
-    assert plain[1] > 0.015 and plain[0] > 0.001
-    assert ff[1] < 0.001 and ff[0] < 0.001
-
-
-def test_feed_forward_tracks_reverse_arcs_and_cusps():
-    traj = cusp_trajectory()
-    plain = _errors(drive(PurePursuit(feed_forward=False, align_steering=0.0), traj, LIMITS), traj)
-    ff = _errors(drive(PurePursuit(), traj, LIMITS), traj)
-    assert plain[0] > 0.003 and plain[1] > 0.02
+    assert plain[0] > plain_worse[0] and plain[1] > plain_worse[1]
     assert ff[0] < 0.001 and ff[1] < 0.001
 
 
