@@ -116,8 +116,9 @@ def test_partner_friction_combines_to_the_pair_coefficient():
     [
         ("pure-pursuit", 0.0, 0.002, 0.002),
         ("sampling-mpc", 1 / 1.43, 0.003, 0.01),
-        # pure pursuit ends an arc about 0.02 rad behind in heading, 9 mm at the block
-        ("pure-pursuit", 1 / 1.43, 0.015, 0.03),
+        # with the curvature feed-forward pure pursuit ends the arc on it (measured 0.8 mm,
+        # 0.000 rad; plain pure pursuit ended it 0.02 rad behind, 10.8 mm at the block)
+        ("pure-pursuit", 1 / 1.43, 0.003, 0.005),
     ],
     ids=["straight", "arc-rho-push-mpc", "arc-rho-push-pursuit"],
 )
