@@ -338,3 +338,28 @@ def test_the_car_meets_the_face_on_the_planned_pose_when_the_push_turns_the_othe
         if traj.action[prog.index] == 0:
             worst = max(worst, abs(float(wrap_angle(pose[2] - prog.pose_at(np.array(prog.s))[2]))))
     assert worst < 0.001  # 0.020 with the ramp centred on the face
+
+
+class _Fickle(PurePursuitTracker):
+    """Broken on purpose: wants full lock left and right by turns, so the wheels are never
+    aligned with what it wants."""
+
+    def steer(self, state, pose, speed):
+        super().steer(state, pose, speed)
+        self._wanted = 0.26 if round(self._last_t / 0.02) % 2 else -0.26
+        return self._wanted
+
+
+def test_turning_the_wheels_at_rest_never_stalls_the_car():
+    """However the wanted steering moves, the car is held at rest for at most the servo's
+    lock-to-lock time before it sets off (a preview that flipped with the servo's angle
+    once held a car turning to and fro for ever)."""
+    traj = cusp_trajectory()
+    tracker = _Fickle(traj, LIMITS, lookahead_min=0.15, lookahead_gain=0.5, feed_forward=True, align_steering=0.02)
+    car = BicycleCar(LIMITS, traj.pose[0].copy())
+    t = 0.0
+    while car.speed == 0.0 and t < 5.0:
+        cmd = tracker.command(t, car.state())
+        car.step(cmd.speed, cmd.steering, 0.02)
+        t += 0.02
+    assert car.speed != 0.0 and t <= 2 * LIMITS.max_steering / LIMITS.max_steering_rate + 0.1

@@ -79,6 +79,7 @@ class PurePursuitTracker(RunTracker):
         self.feed_forward = feed_forward
         self.align_steering = align_steering
         self._wanted: float | None = None  # the steering steer() last wanted, before the limits
+        self._held = 0.0  # seconds the car has been held at rest to turn its wheels
 
     def steer(self, state: CarState, pose: FloatArray, speed: float) -> float:
         prog, wheelbase = self.progress, self.limits.wheelbase
@@ -118,7 +119,9 @@ class PurePursuitTracker(RunTracker):
                 return now
         ahead = traj.steering[lo:hi]
         t_ahead = (traj.s[lo:hi] - s_mid) / v
-        due = np.abs(ahead - state.steering) >= 2.0 * lim.max_steering_rate * t_ahead
+        # the step's size in the reference, not from the servo's angle: a test against the
+        # servo flips as the servo moves, and at rest it held the car turning to and fro
+        due = np.abs(ahead - now) >= 2.0 * lim.max_steering_rate * t_ahead
         due &= np.abs(ahead - now) > 1e-9
         return float(ahead[int(np.argmax(due))]) if due.any() else now
 
@@ -126,9 +129,14 @@ class PurePursuitTracker(RunTracker):
         resting = self._last.speed == 0.0 and abs(state.speed) <= self.stop_speed
         self._wanted = None
         cmd = super().command(t, state)
-        if resting and cmd.speed != 0.0 and self._wanted is not None and self.align_steering > 0:
+        if not resting:
+            self._held = 0.0
+        elif cmd.speed != 0.0 and self._wanted is not None and self.align_steering > 0:
             want = float(np.clip(self._wanted, -self.limits.max_steering, self.limits.max_steering))
-            if abs(want - cmd.steering) > self.align_steering:  # turn the wheels first
+            # turn the wheels first, for at most the servo's lock-to-lock time (never a stall)
+            lock_to_lock = 2.0 * self.limits.max_steering / self.limits.max_steering_rate
+            if abs(want - cmd.steering) > self.align_steering and self._held < lock_to_lock:
+                self._held += self._period
                 self._last = DriveCommand(0.0, cmd.steering)
         return self._last
 
