@@ -16,6 +16,7 @@ from relotamp_controllers.pure_pursuit import PurePursuit, PurePursuitTracker, p
 from relotamp.errors import UnknownComponentError
 from relotamp.geometry.bicycle import BicycleCar
 from relotamp.geometry.se2 import wrap_angle
+from relotamp.geometry.segments import integrate_pieces
 from relotamp.interfaces import KIND_INTERFACES, CarLimits, CarState, Controller, DriveCommand, Tracker
 from relotamp.plan.timing import time_plan
 from relotamp.plan.tracking import create_controller
@@ -23,7 +24,7 @@ from relotamp.planner.planner import plan_task
 from relotamp.plugin_manager import default_registry
 from relotamp.task.loader import load_task
 from relotamp.testing import check_controller, check_registered, parametrize_controller_checks
-from relotamp.testing.controller_checks import cusp_trajectory, drive
+from relotamp.testing.controller_checks import cusp_trajectory, drive, push_arc_trajectory
 
 BUILTINS = ("pure-pursuit", "sampling-mpc")
 LIMITS = CarLimits(wheelbase=0.29, max_steering=0.34, max_steering_rate=2.0, max_speed=0.38, max_acceleration=0.73)
@@ -234,3 +235,131 @@ def test_tracker_finishes_each_run_before_the_next():
 def test_bad_options_are_rejected(name, options):
     with pytest.raises(ValueError):
         create_controller(name, **options)
+
+
+# ------------------------------------------------------------------ pure pursuit's feed-forward
+def _errors(log, traj) -> tuple[float, float]:
+    """(largest distance from the path, final heading error) of a closed-loop run."""
+    from relotamp.testing.controller_checks import _path_distance
+
+    cte = _path_distance(traj, log.poses()[:, :2]).max()
+    return float(cte), abs(float(wrap_angle(log.final.theta - traj.pose[-1, 2])))
+
+
+def _push_ending_on_an_arc():
+    """A push of 0.3 m straight and 100 deg at the pushing radius, released on the arc."""
+    from relotamp.task.model import Robot
+    from relotamp.testing.controller_checks import _plan
+
+    robot = Robot()
+    k = 1.0 / robot.rho_push
+    return time_plan(_plan((1.0, 0.5, 0.0), [(0.0, 1, 0.3), (k, 1, math.radians(100) / k)], kind="push"), robot)
+
+
+@pytest.mark.parametrize(
+    "make, plain_worse",
+    [
+        # plain pure pursuit straightens early out of an arc and ends a push released on it
+        # about 0.02 rad behind (9 mm at the block)
+        (_push_ending_on_an_arc, (0.001, 0.015)),
+        # forward, a reverse arc, forward again
+        (cusp_trajectory, (0.003, 0.02)),
+    ],
+)
+def test_feed_forward_ends_on_the_path(make, plain_worse):
+    """(largest distance from the path, final heading error): plain pure pursuit beyond
+    `plain_worse`, the feed-forward within 1 mm and 0.001 rad."""
+    traj = make()
+    plain = _errors(drive(PurePursuit(feed_forward=False, align_steering=0.0), traj, LIMITS), traj)
+    ff = _errors(drive(PurePursuit(), traj, LIMITS), traj)
+    assert plain[0] > plain_worse[0] and plain[1] > plain_worse[1]
+    assert ff[0] < 0.001 and ff[1] < 0.001
+
+
+def test_feed_forward_recovers_from_an_offset_start():
+    """The pure-pursuit correction still pulls a car that starts off the path onto it."""
+    traj = push_arc_trajectory()
+    p = traj.pose[0]
+    start = p + np.array([-0.02 * math.sin(p[2]), 0.02 * math.cos(p[2]), 0.03])
+    log = drive(PurePursuit(), traj, LIMITS, start_pose=start)
+    tail = np.array([s for s, t in zip(log.states, log.times, strict=True) if t > 0.6 * traj.duration])
+    from relotamp.testing.controller_checks import _path_distance
+
+    assert _path_distance(traj, np.array([(s.x, s.y) for s in tail])).max() < 0.002
+
+
+def test_wheels_are_turned_before_the_car_sets_off():
+    """With `align_steering` the first moving command of every run already steers within
+    the tolerance (plus one period's servo travel) of what the run wants."""
+    traj = cusp_trajectory()
+    log = drive(PurePursuit(align_steering=0.02), traj, LIMITS)
+    moving = [c.speed != 0.0 for c in log.commands]
+    starts = [i for i in range(1, len(moving)) if moving[i] and not moving[i - 1]]
+    assert len(starts) == len(traj.runs)
+    for i in starts:
+        run = next(k for k, (a, b) in enumerate(traj.runs) if np.hypot(*(log.poses()[i, :2] - traj.pose[a, :2])) < 0.02)
+        want = traj.steering[traj.runs[run, 0]]
+        assert abs(log.commands[i].steering - want) <= 0.02 + LIMITS.max_steering_rate / 50 + 0.01
+    # without it the car sets off with the old steering at the cusps
+    log0 = drive(PurePursuit(align_steering=0.0), traj, LIMITS)
+    assert log0.finished_at < log.finished_at
+
+
+def _transit_into_push(k_transit: float, k_push: float):
+    """0.4 m of transit on `k_transit` straight into a 0.5 m push on `k_push` (no stop)."""
+    from relotamp.plan.model import Action, PathSegment, Piece, Plan, PlanMeta, compute_metrics
+    from relotamp.task.model import Pose2, Robot
+
+    start = Pose2(x=1.0, y=1.0, theta=0.3)
+    transit = PathSegment(primitive="t", start=start, pieces=[Piece(curvature=k_transit, gear=1, length=0.4)])
+    end = integrate_pieces(np.array(start.as_tuple()), np.array(k_transit), np.array(0.4))
+    face = Pose2(x=float(end[0]), y=float(end[1]), theta=float(end[2]))
+    push = PathSegment(primitive="p", start=face, pieces=[Piece(curvature=k_push, gear=1, length=0.5)])
+    actions = [Action(kind="transit", segments=[transit]), Action(kind="push", object="A", face=0, segments=[push])]
+    meta = PlanMeta(task_hash="", method="test", seed=0, wall_time=0.0, cpu_time=0.0, relotamp_version="test")
+    plan = Plan(robot_start=start, actions=actions, metrics=compute_metrics(actions), meta=meta)
+    return time_plan(plan, Robot()), end
+
+
+def test_the_car_meets_the_face_on_the_planned_pose_when_the_push_turns_the_other_way():
+    """A steering reversal at the object's face: the ramp is not begun in the transit, so
+    the car reaches the face on the transit's own path and heading (a ramp centred on the
+    face turned the car 0.01 rad early and put the block 8.6 mm sideways in Drake)."""
+    traj, face = _transit_into_push(-1 / 1.09, 1 / 1.43)
+    from relotamp.plan.tracking import PathProgress
+
+    log = drive(PurePursuit(), traj, LIMITS)
+    poses = log.poses()
+    i = int(np.argmin(np.hypot(*(poses[:, :2] - face[:2]).T)))
+    assert math.hypot(*(poses[i, :2] - face[:2])) < 0.004  # within one period's travel
+    prog, worst = PathProgress(traj), 0.0
+    for pose in poses[: i + 1]:  # the approach: heading against the path at the car's progress
+        prog.update(pose[:2])
+        if traj.action[prog.index] == 0:
+            worst = max(worst, abs(float(wrap_angle(pose[2] - prog.pose_at(np.array(prog.s))[2]))))
+    assert worst < 0.001  # 0.020 with the ramp centred on the face
+
+
+class _Fickle(PurePursuitTracker):
+    """Broken on purpose: wants full lock left and right by turns, so the wheels are never
+    aligned with what it wants."""
+
+    def steer(self, state, pose, speed):
+        super().steer(state, pose, speed)
+        self._wanted = 0.26 if round(self._last_t / 0.02) % 2 else -0.26
+        return self._wanted
+
+
+def test_turning_the_wheels_at_rest_never_stalls_the_car():
+    """However the wanted steering moves, the car is held at rest for at most the servo's
+    lock-to-lock time before it sets off (a preview that flipped with the servo's angle
+    once held a car turning to and fro for ever)."""
+    traj = cusp_trajectory()
+    tracker = _Fickle(traj, LIMITS, lookahead_min=0.15, lookahead_gain=0.5, feed_forward=True, align_steering=0.02)
+    car = BicycleCar(LIMITS, traj.pose[0].copy())
+    t = 0.0
+    while car.speed == 0.0 and t < 5.0:
+        cmd = tracker.command(t, car.state())
+        car.step(cmd.speed, cmd.steering, 0.02)
+        t += 0.02
+    assert car.speed != 0.0 and t <= 2 * LIMITS.max_steering / LIMITS.max_steering_rate + 0.1
