@@ -203,12 +203,31 @@ def _signed_area(v: np.ndarray) -> float:
     return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
 
 
+#: validated vertex arrays by their input bytes: a task's objects mostly share a few shapes,
+#: and the result is read-only, so instances may share it (bounded: cleared when full)
+_VALIDATED: dict[tuple[tuple[int, ...], bytes], FloatArray] = {}
+_VALIDATED_MAX = 4096
+
+
 def _validated_vertices(vertices: ArrayLike) -> FloatArray:
-    """Check convexity etc. and return a read-only CCW copy (vertex 0 kept first)."""
+    """Check convexity etc. and return a read-only CCW copy (vertex 0 kept first); the same
+    input gives the same (shared, read-only) array."""
     try:
         v = np.array(vertices, dtype=float)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"polygon vertices must be a numeric (K, 2) array: {exc}") from None
+    key = (v.shape, v.tobytes())
+    done = _VALIDATED.get(key)
+    if done is None:
+        done = _checked_vertices(v)
+        if len(_VALIDATED) >= _VALIDATED_MAX:
+            _VALIDATED.clear()
+        _VALIDATED[key] = done
+    return done
+
+
+def _checked_vertices(v: np.ndarray) -> FloatArray:
+    """`_validated_vertices` without the memo: raises ValueError naming what is wrong."""
     if v.ndim != 2 or v.shape[1] != 2:
         raise ValueError(f"polygon vertices must have shape (K, 2), got {v.shape}")
     K = v.shape[0]
