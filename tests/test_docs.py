@@ -13,6 +13,9 @@ from conftest import REPO
 from docs_runner import Session, blocks, environment, missing_lines, workdir
 
 DOCS = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]
+#: the reference data the docs' ReloPush examples read (`../shared/reference/`); blocks that
+#: use it are left out when a checkout has none beside it, as the data tests skip
+SHARED = REPO.parent / "shared"
 #: seconds one documented command may take (the docs use small budgets)
 COMMAND_TIMEOUT = 180
 
@@ -28,6 +31,8 @@ PARALLEL_FILES = 2
 def _run_file(doc: Path, root: Path) -> list[str]:
     """Run one file's blocks in order; the problems found (empty: as documented)."""
     runnable = [b for b in blocks(doc) if b.skip_reason is None]
+    if not SHARED.is_dir():  # a clone without the shared reference data beside it
+        runnable = [b for b in runnable if not any("../shared/" in c.text for c in b.commands())]
     session = Session(workdir(REPO, root), environment(), COMMAND_TIMEOUT)
     for block in runnable:
         if block.file is not None:
