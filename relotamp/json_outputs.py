@@ -154,6 +154,61 @@ class ScenariosDoc(_Doc):
     scenarios: list[ScenarioDoc]
 
 
+class SimulateDoc(_Doc):
+    """`relotamp simulate --json`: a `SimulationReport` (docs/simulation.md says what each
+    figure means) with the inputs it came from.  NaN figures (not measured) are null."""
+
+    version: Literal[1] = JSON_OUTPUT_VERSION
+    task: str
+    plan: str
+    simulator: str
+    options: dict[str, Any]
+    success: bool
+    final_poses: dict[str, tuple[float, float, float]]
+    position_errors: dict[str, float | None]
+    heading_errors: dict[str, float | None]
+    message: str
+    extra: dict[str, Any]
+    within_tolerance: dict[str, bool]
+    position_tol: float | None
+    heading_tol: float | None
+    max_slip: dict[str, tuple[float | None, float | None]]
+    slips: list[dict[str, Any]] = Field(description="each: object, action, time, distance, angle")
+    contacts: list[dict[str, Any]] = Field(description="each: a, b, start, end, action, peak force, planned clearance")
+    tipped: list[str]
+    max_cross_track_error: float | None
+    tracking_finished: bool
+    sim_time: float | None
+    plan_duration: float | None
+    wall_time: float | None
+    cpu_time: float | None
+    real_time_factor: float | None
+    cpu_real_time_factor: float | None
+    failure_causes: list[str]
+
+
+class ExecuteDoc(_Doc):
+    """`relotamp execute --json`: how the run ended (`ExecutionReport`, docs/execution.md)."""
+
+    version: Literal[1] = JSON_OUTPUT_VERSION
+    task: str
+    plan: str
+    outcome: Literal["completed", "stopped", "refused", "dry-run"]
+    reason: str
+    message: str
+    time: float
+    action: int | None
+    plan_index: int
+    pose: tuple[float, float, float] | None
+    commands_sent: int
+    cross_track_median: float
+    cross_track_max: float
+    command_interval_p99: float
+    replans: int
+    object_poses: dict[str, tuple[float, float, float]]
+    record: str | None = Field(None, description="the --record file, when one was written")
+
+
 #: schema name -> model; `relotamp schema NAME` prints one, `--write` writes schemas/NAME.schema.json
 OUTPUT_MODELS: dict[str, type[BaseModel]] = {
     "plan-summary": PlanSummaryDoc,
@@ -162,6 +217,8 @@ OUTPUT_MODELS: dict[str, type[BaseModel]] = {
     "methods": MethodsDoc,
     "plugins": PluginsDoc,
     "scenarios": ScenariosDoc,
+    "simulate-result": SimulateDoc,
+    "execute-result": ExecuteDoc,
 }
 
 
@@ -264,3 +321,13 @@ def plugins_doc(loaded: Any, kind: str | None = None) -> PluginsDoc:
 
 def scenarios_doc(scenarios: list[Any]) -> ScenariosDoc:
     return ScenariosDoc(scenarios=[_fields(ScenarioDoc, s) for s in scenarios])
+
+
+def simulate_doc(report: Any, task: str, plan: str, simulator: str, options: dict[str, Any]) -> SimulateDoc:
+    """A `SimulationReport` as a document."""
+    return SimulateDoc(task=task, plan=plan, simulator=simulator, options=options, **report.to_dict())
+
+
+def execute_doc(report: Any, task: str, plan: str, record: str | None) -> ExecuteDoc:
+    """An `ExecutionReport` as a document."""
+    return _fields(ExecuteDoc, report, task=task, plan=plan, record=record)

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
+import jsonschema
 import numpy as np
 import pytest
 
@@ -201,7 +203,10 @@ def test_cli_exit_0_json_and_html(tmp_path):
     html = tmp_path / "sim.html"
     r = run_cli("simulate", tf, pf, "--json", "--html", html)
     assert r.exit_code == 0, r.stdout + r.stderr
-    doc = json.loads(r.stdout)
+    doc = json.loads(r.stdout)  # one document, valid against the committed schema
+    schema = json.loads((Path(__file__).parents[1] / "schemas" / "simulate-result.schema.json").read_text())
+    jsonschema.validate(doc, schema)
+    assert "simulating" in r.stderr and "simulating" not in r.stdout  # the human text on stderr
     assert doc["success"] is True and doc["within_tolerance"] == {"A": True}
     assert doc["position_errors"]["A"] < 0.01 and doc["cpu_real_time_factor"] > 0
     page = html.read_text()

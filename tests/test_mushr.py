@@ -18,8 +18,10 @@ import sys
 import time
 from pathlib import Path
 
+import jsonschema
 import numpy as np
 import pytest
+from conftest import REPO
 from relotamp_mushr.executor import MushrExecutor
 from relotamp_mushr.record import read_record
 from typer.testing import CliRunner
@@ -452,10 +454,17 @@ def test_cli_exit_codes_and_record(one, tmp_path):
     with SimProcess(task, SimConfig(speedup=SPEEDUP)) as sim:
         ok = runner.invoke(app, [*base, "--url", sim.url, "--dry-run", "--record", str(rec)])
         assert ok.exit_code == 0, ok.output
+        checked = runner.invoke(app, [*base, "--url", sim.url, "--dry-run", "--json"])
+        assert checked.exit_code == 0, checked.output
+        doc = json.loads(checked.stdout)  # one document, valid against the committed schema
+        jsonschema.validate(doc, json.loads((REPO / "schemas" / "execute-result.schema.json").read_text()))
+        assert doc["outcome"] == "dry-run" and doc["commands_sent"] == 0 and doc["record"] is None
         assert runner.invoke(app, [*base, "--url", sim.url, "--record", str(rec)]).exit_code == 2  # no --force
     with SimProcess(task, SimConfig(speedup=SPEEDUP), car_pose=(0.6, 1.3, 0.0)) as sim:
         far = runner.invoke(app, [*base, "--url", sim.url])
         assert far.exit_code == 1 and "refused" in far.output and "from the plan's start" in far.output
+        far_json = runner.invoke(app, [*base, "--url", sim.url, "--json"])
+        assert far_json.exit_code == 1 and json.loads(far_json.stdout)["outcome"] == "refused"
     lines = read_record(rec)
     assert lines[0]["type"] == "meta" and lines[-1]["type"] == "end" and lines[-1]["outcome"] == "dry-run"
     assert any(line["type"] == "pose" for line in lines) and not any(line["type"] == "command" for line in lines)

@@ -109,6 +109,7 @@ def execute(
     dry_run: bool = typer.Option(False, "--dry-run", help="connect, check topics and pose, send nothing"),
     record: Path | None = typer.Option(None, "--record", help="write the run (commands, poses) as JSON lines"),
     force: bool = typer.Option(False, "--force", help="overwrite an existing --record file"),
+    as_json: bool = typer.Option(False, "--json", help="print how the run ended as one JSON document"),
 ) -> None:
     """Execute a plan on a MuSHR car through rosbridge, stopping it safely on any fault.
 
@@ -163,25 +164,38 @@ def execute(
         report = executor.run(the_task, the_plan)
     finally:
         progress.close()
+    if as_json:
+        from relotamp.cli.conventions import emit_json
+        from relotamp.json_outputs import execute_doc
+
+        written = record is not None and record.exists()
+        emit_json(execute_doc(report, task, str(plan), str(record) if written else None))
+    _tell(report, the_plan, record, err if as_json else out)
+    if not (report.completed or report.outcome == "dry-run"):
+        raise typer.Exit(1)
+
+
+def _tell(report, plan, record: Path | None, human) -> None:
+    """The run's end in words: `human` (stdout, or stderr under --json) for a completed or
+    checked run, stderr for a stop or a refusal."""
     figures = (
         f"{report.commands_sent} commands, cross-track median {report.cross_track_median * 100:.1f} cm, "
         f"max {report.cross_track_max * 100:.1f} cm, command interval p99 {report.command_interval_p99 * 1000:.0f} ms"
     )
     if report.outcome == "dry-run":
-        out.print(report.message, markup=False, highlight=False, soft_wrap=True)
+        human.print(report.message, markup=False, highlight=False, soft_wrap=True)
         return
     if report.completed:
         replans = f", {report.replans} re-plan(s)" if report.replans else ""
-        out.print(f"completed: {figures}{replans}", markup=False, highlight=False, soft_wrap=True)
+        human.print(f"completed: {figures}{replans}", markup=False, highlight=False, soft_wrap=True)
         if record is not None:
-            out.print(f"record written to {record}", markup=False, highlight=False)
+            human.print(f"record written to {record}", markup=False, highlight=False)
         return
     what = "refused, the car was not moved" if report.outcome == "refused" else "stopped"
     err.print(
-        f"{what} ({report.reason}): {report.message}; at {_where(report, the_plan)}"
+        f"{what} ({report.reason}): {report.message}; at {_where(report, plan)}"
         + (f"; {figures}" if report.commands_sent else ""),
         markup=False,
         highlight=False,
         soft_wrap=True,
     )
-    raise typer.Exit(1)

@@ -199,8 +199,11 @@ def simulate(
     the_task, the_plan = load_checked(task, plan)
     report = run_one(sim, the_task, the_plan, the_task.name or str(plan), html=html, force=force)
     if as_json:
-        doc = {"task": task, "plan": str(plan), "simulator": simulator, "options": options, **report.to_dict()}
-        out.print_json(json.dumps(doc))
+        from relotamp.cli.conventions import emit_json
+        from relotamp.json_outputs import simulate_doc
+
+        doc = simulate_doc(report, task=task, plan=str(plan), simulator=simulator, options=options)
+        emit_json(doc)
     else:
         print_report(report, the_task.name or str(plan))
         if html is not None:
