@@ -18,14 +18,20 @@ def write_text_atomic(path: Path, text: str) -> Path:
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
-        umask = os.umask(0o022)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
+        give_ordinary_permissions(tmp)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def give_ordinary_permissions(path: str | Path) -> None:
+    """Give a temporary file an ordinary new file's permissions (0666 less the umask):
+    `tempfile.mkstemp` makes it private (0600), and the renamed file would stay so."""
+    umask = os.umask(0o022)
+    os.umask(umask)
+    os.chmod(path, 0o666 & ~umask)
 
 
 def readable_stem(source: str | Path) -> str:

@@ -461,6 +461,10 @@ def test_plan_outputs_are_written_atomically(tmp_path):
     assert result.exit_code == 0, result.output
     assert json.loads(plan_file.read_text())["version"] == 1 and traj.read_text().startswith("s,x,y")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.json", "t.csv"]  # no temporary files left
+    # ordinary new files (0666 less the umask), not the temporary file's private 0600
+    umask = os.umask(0o022)
+    os.umask(umask)
+    assert {p.stat().st_mode & 0o777 for p in (plan_file, traj)} == {0o666 & ~umask}
 
 
 def test_same_file_for_two_outputs_is_refused(tmp_path):

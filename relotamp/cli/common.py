@@ -19,6 +19,7 @@ from rich.console import Console
 from rich.markup import escape
 
 from relotamp.errors import InputError, RelotampError
+from relotamp.files import give_ordinary_permissions
 
 out = Console(emoji=False, width=None if sys.stdout.isatty() else 160)
 err = Console(stderr=True, emoji=False, width=None if sys.stderr.isatty() else 160)
@@ -232,6 +233,7 @@ class Outputs:
             self.discard()
             raise InputError(f"{option} {path}: cannot write: {_os_reason(exc)}".strip()) from None
         os.close(fd)
+        give_ordinary_permissions(tmp)
         self._staged[path] = Path(tmp)
         return Path(tmp)
 
