@@ -258,7 +258,7 @@ class CandidateQueue:
             obj = entry[-1].obj
             if isinstance(entry[-1], Candidate) or obj in have or (solve_only is not None and obj not in solve_only):
                 continue
-            pending.setdefault(entry[-1].obj, []).append(entry)
+            pending.setdefault(obj, []).append(entry)
         done: set[int] = set()  # ids of the pending entries solved here
         for obj in sorted(pending):
             w = (witnesses or {}).get(obj)
