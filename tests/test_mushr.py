@@ -48,6 +48,10 @@ from relotamp.task.model import Pose2, Task
 
 SPEEDUP = 2.0
 STEP = SimConfig().step
+# The executor's limits are in its own clock, which runs SPEEDUP times as fast as the
+# wall: its default 0.2 s without a pose would be 0.1 s of real time here, half of a real
+# car's margin against a busy scheduler.  The runs keep the car's real-time margin.
+POSE_TIMEOUT = 0.2 * SPEEDUP
 
 ONE = """
 version: 1
@@ -91,6 +95,7 @@ def two(tmp_path_factory):
 def _run(task, plan, faults=(), ros=1, car_pose=None, sim_ros=None, physics="kinematic", speedup=SPEEDUP, **options):
     step = 0.02 if physics == "drake" else STEP
     config = SimConfig(speedup=speedup, ros=sim_ros or ros, step=step)
+    options.setdefault("pose_timeout", 0.2 * max(speedup, 1.0))
     with SimProcess(task, config, faults=list(faults), car_pose=car_pose, physics=physics) as sim:
         report = MushrExecutor(url=sim.url, ros=ros, time_scale=speedup, **options).run(task, plan)
         time.sleep(0.6 / speedup)  # let the simulated car run on past the mux timeout
@@ -252,7 +257,7 @@ def test_stop_after_the_pose_goes_stale(one):
     task, plan, _ = one
     report, record = _run(task, plan, faults=[Timed(3.0, StalePose(), True)])
     assert (report.outcome, report.reason) == ("stopped", "stale-pose"), report
-    t_stale = _fault_time(record, StalePose) + 0.2  # no pose for 0.2 s: stale from here
+    t_stale = _fault_time(record, StalePose) + POSE_TIMEOUT  # no pose for this long: stale from here
     stop = record.stop_time(t_stale)
     assert stop is not None and stop - t_stale <= 0.2
     assert any(c[2] == 0.0 for c in record.commands if c[0] >= t_stale)  # the executor sent the stop
@@ -445,6 +450,7 @@ def test_cli_exit_codes_and_record(one, tmp_path):
     task, plan, d = one
     runner = CliRunner()
     base = ["execute", str(d / "task.yaml"), str(d / "plan.json"), "--time-scale", str(SPEEDUP)]
+    base += ["--pose-timeout", str(POSE_TIMEOUT)]
     assert runner.invoke(app, [*base, "--url", "http://x"]).exit_code == 2
     assert runner.invoke(app, [*base, "--controller", "nope"]).exit_code == 2
     assert runner.invoke(app, ["execute", str(d / "task.yaml"), str(tmp_path / "missing.json")]).exit_code == 2
@@ -476,7 +482,9 @@ def test_ctrl_c_stops_the_car(one):
     with SimProcess(task, SimConfig(speedup=SPEEDUP)) as sim:
         cmd = [str(Path(sys.executable).parent / "relotamp"), "execute", str(d / "task.yaml"), str(d / "plan.json")]
         proc = subprocess.Popen(
-            [*cmd, "--url", sim.url, "--time-scale", str(SPEEDUP)], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+            [*cmd, "--url", sim.url, "--time-scale", str(SPEEDUP), "--pose-timeout", str(POSE_TIMEOUT)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
         )
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and not _moving(sim):
@@ -535,8 +543,8 @@ def test_an_exception_stops_the_car(one):
 
 
 class _Stalling(Controller):
-    """Pure pursuit whose tracker blocks the executor's loop once, for 0.15 s of wall time
-    (0.3 s of the executor's clock at 2x), as a busy machine may."""
+    """Pure pursuit whose tracker blocks the executor's loop once, for 0.3 s of wall time
+    (0.6 s of the executor's clock at 2x, past POSE_TIMEOUT), as a busy machine may."""
 
     def start(self, trajectory, limits):
         inner = create_controller("pure-pursuit").start(trajectory, limits)
@@ -547,7 +555,7 @@ class _Stalling(Controller):
             def command(self, t, state):
                 T.n += 1
                 if T.n == 40:
-                    time.sleep(0.15)
+                    time.sleep(0.3)  # longer than POSE_TIMEOUT in executor seconds
                 return inner.command(t, state)
 
             finished = property(lambda self: inner.finished)
@@ -564,7 +572,7 @@ def test_a_stall_of_the_executor_is_not_a_stale_pose(one):
     report, record = _run(task, plan, controller="stalling", registry=_with_controller("stalling", _Stalling))
     assert report.completed, report.message
     stamps = np.array([c[0] for c in record.commands])
-    assert np.diff(stamps).max() > 0.25  # the stall happened (simulated seconds)
+    assert np.diff(stamps).max() > POSE_TIMEOUT  # the stall happened (simulated seconds)
 
 
 def test_room_bounds_measure_the_footprint(one):
@@ -584,7 +592,8 @@ def test_frame_offset_between_the_pose_frame_and_the_room(one):
     task, plan, _ = one
     frame = (1.0, 2.0, 0.5)
     with SimProcess(task, SimConfig(speedup=SPEEDUP, frame=frame)) as sim:
-        right = MushrExecutor(url=sim.url, time_scale=SPEEDUP, frame=frame, dry_run=True).run(task, plan)
-        wrong = MushrExecutor(url=sim.url, time_scale=SPEEDUP, dry_run=True).run(task, plan)
+        run = dict(url=sim.url, time_scale=SPEEDUP, pose_timeout=POSE_TIMEOUT, dry_run=True)
+        right = MushrExecutor(frame=frame, **run).run(task, plan)
+        wrong = MushrExecutor(**run).run(task, plan)
     assert right.outcome == "dry-run", right.message
     assert (wrong.outcome, wrong.reason) == ("refused", "start")
