@@ -178,6 +178,33 @@ def test_cost_landscape_matches_the_plans_prerelocation(task_and_plan):
     assert [(k, p.tolist()) for k, p in seeds] == [("SC+S", [1.0, 2.0, 0.0])]
 
 
+def test_cost_landscape_leaves_out_fixed_obstacles(task_and_plan):
+    """Where the object would overlap a fixed obstacle the landscape has no cost; elsewhere
+    it is the same as in the room without the obstacle."""
+    from relotamp.figures import cost_landscape
+    from relotamp.task.model import Task
+
+    task, plan = task_and_plan
+    bare = cost_landscape(task, plan, resolution=0.1)
+    X, Y = np.meshgrid(bare.xs, bare.ys)
+    taken = [o.pose for o in task.objects] + [g.pose for g in task.goals] + [task.robot.start]
+    far = np.min([np.hypot(X - p.x, Y - p.y) for p in taken], axis=0)
+    far[~np.isfinite(bare.cost)] = 0.0
+    iy, ix = np.unravel_index(np.argmax(far), far.shape)
+    assert far[iy, ix] > 0.6  # room for a 0.2 m post away from everything
+    doc = task.model_dump()
+    doc["obstacles"] = [{"name": "post", "pose": [float(X[iy, ix]), float(Y[iy, ix]), 0.0], "shape": 0.2}]
+    with_post = cost_landscape(Task.model_validate(doc), plan, resolution=0.1)
+    lost = np.isfinite(bare.cost) & ~np.isfinite(with_post.cost)
+    assert lost[iy, ix] and lost.sum() >= 4  # the cells where object and post overlap
+    assert (
+        np.hypot(X[lost] - X[iy, ix], Y[lost] - Y[iy, ix]) < 0.1 + task.objects[0].shape.polygon().circumradius + 0.1
+    ).all()
+    same = ~lost
+    assert np.array_equal(np.isfinite(bare.cost[same]), np.isfinite(with_post.cost[same]))
+    assert np.allclose(bare.cost[same & np.isfinite(bare.cost)], with_post.cost[same & np.isfinite(bare.cost)])
+
+
 def test_figure_has_axes_in_metres_and_an_optional_grid(task_and_plan, tmp_path):
     """Ticks every 0.5 m across the 4 x 5.2 m room, labelled x (m) and y (m); --grid draws
     the metre grid; --no-axes leaves the bare picture; --grid needs the axes."""

@@ -61,12 +61,15 @@ def _seed_poses(plan: Plan, obj: str, start_face: int | None = None, departure_f
 def cost_landscape(
     task: Task, plan: Plan, which: str | int | None = None, *, resolution: float = 0.04, registry=None
 ) -> Landscape:
-    """L(P1) + L(P2) over (x, y) at the heading of the plan's o_pre (see `Landscape`).
+    """L(P1) + L(P2) over (x, y) at the heading of the plan's o_pre (see `Landscape`);
+    NaN where the object would not fit in the room (its bounds, boundary and fixed pieces).
 
     `which` picks the prerelocation: an object name (its first prerelocation) or the
     action index; None takes the plan's first prerelocation."""
     from relotamp.geometry import RobotFootprint, polygons_inside_rect
+    from relotamp.geometry.collision import batch_from_vertices
     from relotamp.plan.trajectory import sample_plan
+    from relotamp.task.room import room_of
 
     if not (resolution > 0 and np.isfinite(resolution)):
         raise InputError(f"the landscape resolution must be positive, got {resolution}")
@@ -100,6 +103,9 @@ def cost_landscape(
     L2 = primitive.shortest(fp.pushing_pose(O_all, poly, b), np.repeat(p_goal[None], len(O_all), 0), rho).length
     total = L1 + L2
     fits = polygons_inside_rect(poly.at(X_WO), task.workspace.bounds)
+    scene = room_of(task).scene  # fixed obstacles, map cells, walls of a non-rectangular room
+    if scene is not None:
+        fits = scene.clear([batch_from_vertices(poly.at(X_WO))], 0.0, fits)
     cost = np.where(fits & np.isfinite(total[:-1]), total[:-1], np.nan).reshape(X.shape)
     return Landscape(
         object=act.object,
