@@ -148,3 +148,19 @@ def test_claims_count_virtual_seeds_apart_from_the_theorem():
 def test_virtual_seeds_option_is_validated():
     with pytest.raises(ValueError, match="virtual_seeds"):
         DrakePrerelocation(virtual_seeds="yes")
+
+
+def test_virtual_seeds_can_keep_some_kinds_only(edge):
+    """`virtual_seeds` as a list runs only the virtual kinds it names; other values are
+    input errors that name the kinds."""
+    ctx, p = edge
+    every = DrakePrerelocation().solve(ctx, ctx.start_state, p, time.monotonic() + 30)
+    kinds = {r["seed"] for r in every.stats["runs"]}
+    assert {"s-cs-clipped-virtual"} < kinds  # this edge has clipped and unclipped ones
+    clipped = DrakePrerelocation(virtual_seeds=["s-cs-clipped-virtual"])
+    runs = clipped.solve(ctx, ctx.start_state, p, time.monotonic() + 30).stats["runs"]
+    assert runs and {r["seed"] for r in runs} == {"s-cs-clipped-virtual"}
+    assert len(runs) == sum(r["seed"] == "s-cs-clipped-virtual" for r in every.stats["runs"])
+    for bad in (["sc-s"], [], "yes", 1):
+        with pytest.raises(ValueError, match="s-cs-clipped-virtual"):
+            DrakePrerelocation(virtual_seeds=bad)

@@ -162,13 +162,27 @@ def _joined(done: dict[int, _FaceWork], faces: list[int]):
     return runs, cands, probed
 
 
+#: the kinds of virtual seed `boss_seeds` makes (`virtual_seeds` may keep some of them)
+VIRTUAL_KINDS = ("sc-s-virtual", "s-cs-virtual", "s-cs-clipped-virtual")
+
+
+def _virtual_option(value) -> tuple[bool, frozenset[str]]:
+    """`virtual_seeds` as (make virtual seeds at all, the kinds kept)."""
+    if isinstance(value, bool):
+        return value, frozenset(VIRTUAL_KINDS if value else ())
+    if isinstance(value, list | tuple) and value and all(v in VIRTUAL_KINDS for v in value):
+        return True, frozenset(value)
+    raise ValueError(f"virtual_seeds must be true, false or a list of {', '.join(VIRTUAL_KINDS)}, got {value!r}")
+
+
 class DrakePrerelocation(PrerelocationOptimizer):
     """`seeding="boss"` (ReloPush-BOSS) or `"start"` (ReloPush-BO); `solver` is "snopt",
     "ipopt" or "nlopt" with `solver_options` passed to it verbatim (Drake option names) and
     `max_iterations` its iteration cap (NLopt: evaluations / 4).  `max_rounds` local solves
     per descent, `constraint_rounds` descents while adding violated obstacles,
     `max_alternatives` verified results returned.  `virtual_seeds`: a BOSS construction that
-    needs a negative straight still seeds its face (`seeds`, kind "...-virtual")."""
+    needs a negative straight still seeds its face (`seeds`, kind "...-virtual"); true for
+    every virtual kind, or a list of the kinds to keep (`VIRTUAL_KINDS`)."""
 
     def __init__(
         self,
@@ -181,7 +195,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
         max_alternatives: int = 6,
         max_seed_violation: float = 0.7,
         memo_size: int = 20000,
-        virtual_seeds: bool = True,
+        virtual_seeds: bool | list[str] = True,
     ):
         if seeding not in SEEDINGS:
             raise ValueError(f"seeding must be one of {', '.join(map(repr, SEEDINGS))}, got {seeding!r}")
@@ -204,9 +218,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
             or not max_seed_violation > 0
         ):
             raise ValueError(f"max_seed_violation must be a positive number (m), got {max_seed_violation!r}")
-        if not isinstance(virtual_seeds, bool):
-            raise ValueError(f"virtual_seeds must be true or false, got {virtual_seeds!r}")
-        self.virtual_seeds = virtual_seeds
+        self.virtual_seeds, self.virtual_kinds = _virtual_option(virtual_seeds)
         self.seeding = seeding
         self.name = SEEDINGS[seeding]
         self.solver = solver.lower()
@@ -569,7 +581,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
             work.unseeded = True  # neither construction exists (a straight would be negative)
         # a virtual seed outside the room is no pose at all: it is not optimised from its
         # clipped image, as a construction's seed is (measured: hardly ever verified)
-        seeds = [s for s in seeds if not s.virtual or _in_box(s.z, geo.box)]
+        seeds = [s for s in seeds if not s.virtual or (s.kind in self.virtual_kinds and _in_box(s.z, geo.box))]
         for seed in seeds:
             if clock.passed(deadline):  # on the run's clock
                 work.timed_out = True
