@@ -58,23 +58,6 @@ def merge_pieces(pieces) -> tuple[PathPiece, ...]:
     return tuple(out)
 
 
-#: the search's own failure reasons (below) and what they mean to the planner
-_FAILURES = {
-    "start pose in collision": TransitStatus.START_IN_COLLISION,
-    "goal pose in collision": TransitStatus.GOAL_IN_COLLISION,
-    "time budget exhausted": TransitStatus.TIMED_OUT,
-    "no path exists in the search space": TransitStatus.NO_PATH,
-}
-
-
-def _status(success: bool, reason: str) -> TransitStatus:
-    if success:
-        return TransitStatus.SUCCESS
-    if reason.startswith("expansion budget"):
-        return TransitStatus.EXPANSION_BUDGET
-    return _FAILURES.get(reason, TransitStatus.FAILED)
-
-
 def _wrap(a: float) -> float:
     return (a + math.pi) % _TWO_PI - math.pi
 
@@ -356,16 +339,16 @@ class HybridAStar(TransitPlanner):
         wide = clearance_query(query, self.preferred_clearance) if self.preferred_clearance > 0 else None
         if wide is not None:  # first with the clearance; the exact search only if that fails
             search = _Search(self, wide, deadline)
-            success, pieces, reason = search.run()
+            success, pieces, status, reason = search.run()
             expansions = search.expansions
-            if success or _status(success, reason) is TransitStatus.TIMED_OUT:
-                return self._result(success, pieces, reason, expansions, t0)
+            if success or status is TransitStatus.TIMED_OUT:
+                return self._result(success, pieces, status, reason, expansions, t0)
         search = _Search(self, query, deadline)
-        success, pieces, reason = search.run()
-        return self._result(success, pieces, reason, expansions + search.expansions, t0)
+        success, pieces, status, reason = search.run()
+        return self._result(success, pieces, status, reason, expansions + search.expansions, t0)
 
     @staticmethod
-    def _result(success: bool, pieces, reason: str, expansions: int, t0: float) -> TransitResult:
+    def _result(success: bool, pieces, status: TransitStatus, reason: str, expansions: int, t0: float) -> TransitResult:
         return TransitResult(
             success=success,
             pieces=pieces,
@@ -373,7 +356,7 @@ class HybridAStar(TransitPlanner):
             reason=reason,
             expansions=expansions,
             wall_time=time.monotonic() - t0,
-            status=_status(success, reason),
+            status=status,
         )
 
 
@@ -527,14 +510,14 @@ class _Search:
         cfg = self.cfg
         ends = self._free(np.stack([self.start, self.goal]))
         if not ends[0]:
-            return False, (), "start pose in collision"
+            return False, (), TransitStatus.START_IN_COLLISION, "start pose in collision"
         if not ends[1]:
-            return False, (), "goal pose in collision"
+            return False, (), TransitStatus.GOAL_IN_COLLISION, "goal pose in collision"
         d = self.goal - self.start
         if max(abs(d[0]), abs(d[1]), abs(_wrap(d[2]))) <= _SAME_POSE_TOL:
-            return True, (), ""
+            return True, (), TransitStatus.SUCCESS, ""
         if self._timed_out():
-            return False, (), "time budget exhausted"
+            return False, (), TransitStatus.TIMED_OUT, "time budget exhausted"
 
         self.parent = [-1]
         self.prim = [-1]
@@ -548,7 +531,7 @@ class _Search:
         if shot is not None:
             pieces = self._finish(0, shot)
             if pieces is not None:
-                return True, pieces, ""
+                return True, pieces, TransitStatus.SUCCESS, ""
 
         clearance = cfg.grid_clearance
         if self.q.footprint is not None:  # the axle is at least min(LB, w/2) from anything
@@ -559,9 +542,9 @@ class _Search:
         goal_cell = self.grid.cell(self.goal[0], self.goal[1])
         self.grid.start_search(goal_cell, (start_cell, goal_cell))
         if not math.isfinite(self.grid.distance(*start_cell)):
-            return False, (), "no path exists in the search space"
+            return False, (), TransitStatus.NO_PATH, "no path exists in the search space"
         if self._timed_out():
-            return False, (), "time budget exhausted"
+            return False, (), TransitStatus.TIMED_OUT, "time budget exhausted"
 
         return self._search()
 
@@ -606,7 +589,7 @@ class _Search:
         pop, push = heapq.heappop, heapq.heappush
         while heap:
             if self._timed_out():
-                return False, (), "time budget exhausted"
+                return False, (), TransitStatus.TIMED_OUT, "time budget exhausted"
             _, _, node = pop(heap)
             key = keys[node]
             g = g_cost[node]
@@ -624,7 +607,7 @@ class _Search:
                     push(heap, (f_new, counter, node))
                     continue
             if self.expansions >= self.max_expansions:
-                return False, (), f"expansion budget ({self.max_expansions}) exhausted"
+                return False, (), TransitStatus.EXPANSION_BUDGET, f"expansion budget ({self.max_expansions}) exhausted"
             closed.add(key)
             self.expansions += 1
 
@@ -635,7 +618,7 @@ class _Search:
                 if shot is not None:
                     pieces = self._finish(node, shot)
                     if pieces is not None:
-                        return True, pieces, ""
+                        return True, pieces, TransitStatus.SUCCESS, ""
 
             # All successors' swept poses in one collision call.
             px, py, pth = pose
@@ -681,4 +664,4 @@ class _Search:
                 keys.append(k2)
                 counter += 1
                 push(heap, (g2 + w * max(hg, math.hypot(gx - ex, gy - ey)), counter, nid))
-        return False, (), "no path exists in the search space"
+        return False, (), TransitStatus.NO_PATH, "no path exists in the search space"
