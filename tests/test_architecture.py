@@ -11,7 +11,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PLUGIN_DIRS = [ROOT / "plugins", ROOT / "examples" / "plugins"]
+#: plugins, and the outside code the docs show (the example plugin, the toolkit sequencer)
+PLUGIN_DIRS = [ROOT / "plugins", ROOT / "examples"]
 #: core modules a plugin must not import: the planner's internals and the command line
 PRIVATE_TO_THE_CORE = ("relotamp.planner", "relotamp.cli")
 

@@ -223,3 +223,54 @@ def test_check_functions_work_without_pytest():
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0 and done.stdout.strip().endswith("ok"), done.stderr
+
+
+def _sharing_registry(base):
+    """`base` with every component factory returning one instance per (kind, name, options):
+    a planner that builds its components from it reuses the same instances in every run."""
+    import dataclasses
+
+    from relotamp.registry import Registry
+
+    made: dict = {}
+
+    def caching(entry):
+        def factory(**options):
+            key = (entry.kind, entry.name, repr(sorted(options.items())))
+            if key not in made:
+                made[key] = entry.factory(**options)
+            return made[key]
+
+        return factory
+
+    shared = Registry()
+    for entry in base:
+        shared.add(entry if entry.kind == "method" else dataclasses.replace(entry, factory=caching(entry)))
+    return shared, made
+
+
+@pytest.mark.parametrize("method", ["relopush-boss", "relopush-bo", "relopush-b", "relopush", "plrs-push"])
+def test_one_instance_of_every_component_plans_a_task_again_as_fresh_ones_do(method):
+    """Per-run state (issue 15): the same task planned twice with one instance of each
+    component (sequencer, optimiser, transit planner, clearing, primitive), another task
+    planned by the same instances in between, in three contexts: the same plans as fresh
+    components give."""
+    from conftest import DATA
+
+    from relotamp.planner.planner import plan_task
+    from relotamp.task.loader import load_task
+
+    if method in ("relopush-boss", "relopush-bo") and "drake-boss" not in REGISTRY.names("optimizer"):
+        pytest.skip("the Drake optimisers are not installed")
+    first = load_task(DATA / "rooms" / "needs_prerelocation.yaml")
+    other = load_task(DATA / "rooms" / "greedy_dead_end.yaml")
+    shared, made = _sharing_registry(REGISTRY)
+
+    def seen(result):
+        return result.success, None if result.plan is None else result.plan.actions, result.outcome.unarranged
+
+    fresh = seen(plan_task(first, registry=REGISTRY, method=method, budget=60, seed=3))
+    runs = [plan_task(task, registry=shared, method=method, budget=60, seed=3) for task in (first, other, first)]
+    assert len({id(instance) for instance in made.values()}) == len(made) >= 3  # one of each, reused
+    assert seen(runs[0]) == fresh and seen(runs[2]) == fresh
+    assert runs[0].context is not runs[2].context
