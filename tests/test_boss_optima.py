@@ -331,3 +331,19 @@ def test_a_seed_with_a_zero_straight_is_kept():
         sc_s = [s for s in seeds if s.kind == "sc-s"]
         assert sc_s, f"no sc-s seed for s1 = {s1}"
         assert sc_s[0].cost == pytest.approx(e.ctx.rho_push * 1.0 + 0.5, abs=1e-9)
+
+
+def test_straight_tolerance_zero_drops_the_rounded_construction_as_v1_did():
+    """`drake-boss` option `straight_tolerance` (0 in relopush-boss-v1): a straight a hair
+    below zero is then no construction, as before the rounding fix."""
+    for s1, kept_at_zero in ((-1e-12, False), (1e-12, True)):
+        e = edge(*_zero_straight(s1))
+        X_OR = e.ctx.pushing_poses(0, np.zeros(3))
+        args = (e.problem.start_pose, e.problem.goal_pose, X_OR[K], X_OR[e.face], e.ctx.rho_push)
+        assert [s for s in boss_seeds(*args) if s.kind == "sc-s"]  # the default keeps it
+        strict = [s for s in boss_seeds(*args, straight_tol=0.0) if s.kind == "sc-s"]
+        assert bool(strict) == kept_at_zero, f"s1 = {s1}"
+    assert DrakePrerelocation(straight_tolerance=0).straight_tolerance == 0.0
+    for bad in (-1e-9, 0.1, True, "0"):
+        with pytest.raises(ValueError, match="straight_tolerance"):
+            DrakePrerelocation(straight_tolerance=bad)

@@ -22,9 +22,11 @@ class _Queue(list):
         super().__init__(items)
         self.placeable = set(placeable)
         self.asked: list[set[int] | None] = []
+        self.carried: list[bool] = []
 
-    def objects_with_candidates(self, witnesses=None, solve_only=None):
+    def objects_with_candidates(self, witnesses=None, solve_only=None, carry=True):
         self.asked.append(None if solve_only is None else set(solve_only))
+        self.carried.append(carry)
         return dict.fromkeys(self.placeable)
 
 
@@ -104,6 +106,24 @@ def test_forward_check_still_searches_the_deferred_candidates(monkeypatch):
 
     out, _, seq = _toy_dfs(monkeypatch, 2, cands, forward_check=True)
     assert out.success and out.actions == ["place 0", "place 1"] and seq["deferred"] == 1
+
+
+def test_carry_witnesses_off_keeps_the_witnesses_out_of_the_child_queues(monkeypatch):
+    """carry_witnesses=False (relopush-boss-v1..v3, relopush-bo-v1..v2): the forward check
+    below the root asks its queues not to take the parent's witnesses as candidates."""
+    queues = []
+
+    def cands(done):
+        queues.append(_seals_off(done))
+        return queues[-1]
+
+    for carry in (True, False):
+        queues.clear()
+        out, _, _ = _toy_dfs(monkeypatch, 3, cands, forward_check=True, carry_witnesses=carry)
+        assert out.success
+        asked = [c for q in queues for c in q.carried]
+        assert asked and set(asked) == {True} | {carry}  # the root's check has no witnesses to carry
+        assert [c for q in queues[1:] for c in q.carried] and {c for q in queues[1:] for c in q.carried} == {carry}
 
 
 def test_forward_check_without_recheck_asks_only_for_the_objects_it_protects(monkeypatch):

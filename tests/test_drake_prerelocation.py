@@ -618,7 +618,7 @@ def test_objects_with_candidates_solves_only_the_objects_asked_for(room):
 
 
 def test_a_prerelocation_witness_that_still_passes_the_exact_check_spares_the_solves(room):
-    from relotamp.planner.candidates import CandidateQueue, carried_over, solve_prerelocation
+    from relotamp.planner.candidates import CandidateQueue, carried_over, solve_prerelocation, still_free
 
     _, ctx = room
     k, g = SOLVABLE[0]
@@ -640,6 +640,7 @@ def test_a_prerelocation_witness_that_still_passes_the_exact_check_spares_the_so
     # the exact check is redone, not assumed: the same witness moved out of the room fails
     moved = dataclasses.replace(witness.prerelocation, o_pre=np.asarray(witness.prerelocation.o_pre) + [50.0, 0, 0])
     assert carried_over(ctx, ctx.start_state, dataclasses.replace(witness, prerelocation=moved)) is None
+    assert not still_free(ctx, ctx.start_state, dataclasses.replace(witness, prerelocation=moved))
     # an object that clearing has moved: P1 is re-planned from where it is now, P2 is kept
     heading = ctx.pushing_poses(0, ctx.start_state.poses[0])[k, 2]
     back = -0.05 * np.array([np.cos(heading), np.sin(heading), 0.0])  # 5 cm against the push
@@ -651,3 +652,36 @@ def test_a_prerelocation_witness_that_still_passes_the_exact_check_spares_the_so
     p1_length = float(np.sum(np.abs(again.prerelocation.p1[1])))
     assert abs(p1_length - float(np.sum(np.abs(witness.prerelocation.p1[1])))) > 0.01
     assert again.cost == pytest.approx(p1_length + float(np.sum(np.abs(again.prerelocation.p2[1]))), abs=1e-9)
+
+
+def test_carry_false_counts_a_witness_without_offering_it(room):
+    """`carry=False` (`dfs.carry_witnesses`, off in relopush-boss-v1..v3 / relopush-bo-v1..v2):
+    a witness that passes still spares the solves and counts its object, but it is passed on
+    as found and does not join the state's candidates (docs/methods.md)."""
+    from relotamp.planner.candidates import CandidateQueue, solve_prerelocation
+
+    _, ctx = room
+    k, g = SOLVABLE[0]
+    witness = solve_prerelocation(ctx, ctx.start_state, problem(ctx, k, g))
+    assert witness is not None
+    fake = _FixedCosts({(k, g): None})
+    ctx.prerelocation, saved = fake, ctx.prerelocation
+    try:
+        queue = CandidateQueue(ctx, ctx.start_state, [], [(1.0, problem(ctx, k, g))])
+        found = queue.objects_with_candidates({0: witness}, carry=False)
+        assert found == {0: witness} and found[0] is witness and fake.asked == []
+        assert list(queue) == [] and fake.asked == [(k, g)]  # its own problem solved (fails): no candidate
+        carried = CandidateQueue(ctx, ctx.start_state, [], [(1.0, problem(ctx, k, g))])
+        assert list(carried.objects_with_candidates({0: witness})) == [0]
+        assert len(list(carried)) == 1  # carried over (the default): offered here
+    finally:
+        ctx.prerelocation = saved
+
+
+def test_the_dfs_passes_carry_witnesses_to_the_forward_check():
+    from relotamp_sequencers.dfs import DepthFirstSequencer
+
+    assert DepthFirstSequencer().carry_witnesses is True
+    assert DepthFirstSequencer(carry_witnesses=False).carry_witnesses is False
+    with pytest.raises(ValueError, match="carry_witnesses"):
+        DepthFirstSequencer(carry_witnesses="no")

@@ -63,7 +63,7 @@ from relotamp_drake_prerelocation.model import (
     carried_points,
     robot_discs,
 )
-from relotamp_drake_prerelocation.seeds import Seed, boss_seeds, required_turn, start_seed
+from relotamp_drake_prerelocation.seeds import STRAIGHT_TOL, Seed, boss_seeds, required_turn, start_seed
 from relotamp_drake_prerelocation.words import flip
 
 SOLVER_NAMES = ("snopt", "ipopt", "nlopt")
@@ -168,7 +168,9 @@ class DrakePrerelocation(PrerelocationOptimizer):
     `max_iterations` its iteration cap (NLopt: evaluations / 4).  `max_rounds` local solves
     per descent, `constraint_rounds` descents while adding violated obstacles,
     `max_alternatives` verified results returned.  `virtual_seeds`: a BOSS construction that
-    needs a negative straight still seeds its face (`seeds`, kind "...-virtual")."""
+    needs a negative straight still seeds its face (`seeds`, kind "...-virtual").
+    `straight_tolerance` (m, BOSS only): a construction's straight this little below zero is
+    rounding and counts as zero (0 reproduces the seeds of relopush-boss-v1)."""
 
     def __init__(
         self,
@@ -182,6 +184,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
         max_seed_violation: float = 0.7,
         memo_size: int = 20000,
         virtual_seeds: bool = True,
+        straight_tolerance: float = STRAIGHT_TOL,
     ):
         if seeding not in SEEDINGS:
             raise ValueError(f"seeding must be one of {', '.join(map(repr, SEEDINGS))}, got {seeding!r}")
@@ -206,7 +209,14 @@ class DrakePrerelocation(PrerelocationOptimizer):
             raise ValueError(f"max_seed_violation must be a positive number (m), got {max_seed_violation!r}")
         if not isinstance(virtual_seeds, bool):
             raise ValueError(f"virtual_seeds must be true or false, got {virtual_seeds!r}")
+        if (
+            isinstance(straight_tolerance, bool)
+            or not isinstance(straight_tolerance, int | float)
+            or not 0 <= straight_tolerance < 1e-3
+        ):
+            raise ValueError(f"straight_tolerance must be a number in [0, 0.001) (m), got {straight_tolerance!r}")
         self.virtual_seeds = virtual_seeds
+        self.straight_tolerance = float(straight_tolerance)
         self.seeding = seeding
         self.name = SEEDINGS[seeding]
         self.solver = solver.lower()
@@ -559,6 +569,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
                 ctx.rho_push,
                 self.virtual_seeds,
                 ctx.resolution,  # a clipped seed's P1, as BO's start (`start_seed`)
+                self.straight_tolerance,
             )
             if self.seeding == "boss"
             else []

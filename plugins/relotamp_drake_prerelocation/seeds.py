@@ -115,13 +115,13 @@ def required_turn(p_s: np.ndarray, p_g: np.ndarray, X_OR_k: np.ndarray, X_OR_b: 
 STRAIGHT_TOL = 1e-9
 
 
-def _solve_straights(p_s, p_g, rhs) -> tuple[float, float] | None:
+def _solve_straights(p_s, p_g, rhs, tol: float = STRAIGHT_TOL) -> tuple[float, float] | None:
     us, ug = _u(p_s[2]), _u(p_g[2])
     det = us[0] * ug[1] - us[1] * ug[0]
     if abs(det) < PARALLEL_TOL:
         # parallel push directions: a seed exists only if rhs lies on the line; take it in S1
         along = float(rhs @ us)
-        if abs(rhs[0] * us[1] - rhs[1] * us[0]) > 1e-9 or along < -STRAIGHT_TOL:
+        if abs(rhs[0] * us[1] - rhs[1] * us[0]) > 1e-9 or along < -tol:
             return None
         return max(along, 0.0), 0.0
     s1 = (rhs[0] * ug[1] - rhs[1] * ug[0]) / det
@@ -138,11 +138,14 @@ def boss_seed(
     radius: float,
     turn: int,
     virtual: bool = False,
+    straight_tol: float = STRAIGHT_TOL,
 ) -> Seed | None:
     """One BOSS construction ("sc-s" or "s-cs") turning left or right, or None when its
     straight segments would have negative length.  `virtual`: then return the pose that
     solves the construction's system anyway when one straight is non-negative, as kind +
-    "-virtual" (None when both are negative or the push directions are parallel)."""
+    "-virtual" (None when both are negative or the push directions are parallel).
+    `straight_tol` (m): a straight this little below zero counts as zero (0: as before
+    relopush-boss-v2, when a single-arc push that came out at -1e-16 had no seed)."""
     p_s, p_g = np.asarray(p_s, float), np.asarray(p_g, float)
     if kind == "sc-s":
         theta = p_g[2] - X_OR_b[2]  # P2 straight: the departure heading is the goal's
@@ -153,11 +156,11 @@ def boss_seed(
     else:
         raise ValueError(f"unknown BOSS seed kind {kind!r}")
     faces = _rot(theta, X_OR_b[:2] - X_OR_k[:2])
-    straights = _solve_straights(p_s, p_g, p_g[:2] - p_s[:2] - D - faces)
+    straights = _solve_straights(p_s, p_g, p_g[:2] - p_s[:2] - D - faces, straight_tol)
     if straights is None:
         return None
     # a straight of exactly zero (a single-arc push) comes out as +-1e-16: keep it, as zero
-    real = min(straights) >= -STRAIGHT_TOL
+    real = min(straights) >= -straight_tol
     if not (real or (virtual and max(straights) >= 0.0)):
         return None
     s1, s2 = (max(s, 0.0) for s in straights) if real else straights
@@ -187,21 +190,35 @@ def clipped_seed(p_s: np.ndarray, X_OR_k: np.ndarray, min_push: float) -> Seed:
     return Seed("s-cs-clipped" + VIRTUAL, z, float("nan"), (float(min_push), float("nan")), 0.0, 0)
 
 
-def boss_seeds(p_s, p_g, X_OR_k, X_OR_b, radius: float, virtual: bool = False, min_push: float = 0.0) -> list[Seed]:
+def boss_seeds(
+    p_s,
+    p_g,
+    X_OR_k,
+    X_OR_b,
+    radius: float,
+    virtual: bool = False,
+    min_push: float = 0.0,
+    straight_tol: float = STRAIGHT_TOL,
+) -> list[Seed]:
     """The two constructions o_pre,1 ("sc-s") and o_pre,2 ("s-cs"), each with the cheaper of
     the left and right turns that exists; zero, one or two seeds.  `virtual`: a construction
     that exists for neither turn gives its virtual seeds instead (a missing "s-cs" also its
     clipped seed, P1 = `min_push` m, last), both turns, the one whose
     straights run the shorter distance backwards first (both: on the failing edges of BOSS
-    m=8 #34 it was sometimes the other turn that descended to a verified optimum)."""
+    m=8 #34 it was sometimes the other turn that descended to a verified optimum).
+    `straight_tol`: as in `boss_seed`."""
     out = []
     for kind in ("sc-s", "s-cs"):
-        options = [s for turn in (1, -1) if (s := boss_seed(kind, p_s, p_g, X_OR_k, X_OR_b, radius, turn))]
+        options = [
+            s for turn in (1, -1) if (s := boss_seed(kind, p_s, p_g, X_OR_k, X_OR_b, radius, turn, False, straight_tol))
+        ]
         if options:
             out.append(min(options, key=lambda s: (s.cost, -s.turn)))
         elif virtual:
             options = [
-                s for turn in (1, -1) if (s := boss_seed(kind, p_s, p_g, X_OR_k, X_OR_b, radius, turn, virtual=True))
+                s
+                for turn in (1, -1)
+                if (s := boss_seed(kind, p_s, p_g, X_OR_k, X_OR_b, radius, turn, True, straight_tol))
             ]
             options.sort(key=lambda s: (_backwards(s), s.arc, -s.turn))
             if kind == "s-cs":

@@ -77,29 +77,92 @@ PRESETS = [
 ]
 
 
-#: older versions that the current components reproduce exactly, kept registered under
-#: their ids (`relotamp plan --method relopush-boss-v5`) so that a plan's or a ledger's
-#: method id can be planned again.  relopush-boss v1-v3 and relopush-bo v1-v2 predate the
-#: forward-check witnesses joining the candidate queue, which no option turns off.
-OLDER_PRESETS = [
-    MethodPreset(
+#: the Drake kernel's evaluation was rewritten between v1 and v2 (another summation order,
+#: values to 1e-15) and after relopush-bo-v2 / relopush-boss-v2 (compiled with Numba, values
+#: to about 1e-11), so versions from before are reproduced by options up to rounding: a
+#: local solve that sits on the edge of converging may end elsewhere than it did when that
+#: version was current (docs/methods.md, "Versions of the methods").
+ROUNDING = (
+    "; not bit-exact: the Drake kernel changed since (values agree to ~1e-11), so a solve on the edge"
+    " of converging may end elsewhere than it did then"
+)
+
+
+def _older(name: str, version: int, what: str, dfs: dict | None, optimizer_options: dict | None = None) -> MethodPreset:
+    """An older version of the optimised method `name` as the current components' options."""
+    options = {**COMMON["options"]}
+    if dfs is not None:
+        options["dfs"] = dfs
+    optimizer = "drake-boss" if name == "relopush-boss" else "drake-bo"
+    if optimizer_options:
+        options[optimizer] = optimizer_options
+    label = "ReloPush-BOSS" if name == "relopush-boss" else "ReloPush-BO"
+    return MethodPreset(
         name=name,
         version=version,
         sequencer="dfs",
         optimizer=optimizer,
-        **options,
+        **{**COMMON, "options": options},
         description=f"{label} as of version {version} ({what})",
     )
-    for name, optimizer, label, versions in (
-        ("relopush-bo", "drake-bo", "ReloPush-BO", (3, 4)),
-        ("relopush-boss", "drake-boss", "ReloPush-BOSS", (4, 5)),
-    )
-    for version, options, what in (
-        (versions[0], _optimised(backjump_past_learned=False), "backjumping stops at a culprit already learned"),
-        (
-            versions[1],
-            _optimised(),
-            f"no prerelocation screens: the same plans as v{versions[1] + 1}, more optimiser calls",
-        ),
-    )
+
+
+#: without the forward check's witnesses joining the child's candidates (before
+#: relopush-bo-v3 / relopush-boss-v4), backjumping and the screens
+_FORWARD_CHECK_ONLY = {"forward_check": True, "carry_witnesses": False}
+
+#: older versions, kept registered under their ids (`relotamp plan --method
+#: relopush-boss-v5`) so that a plan's or a ledger's method id can be planned again.  Each is
+#: the current components with the options that undo what later versions changed
+#: (CHANGELOG.md, docs/methods.md "Versions"); the changes that claimed "same plans"
+#: (lazy prerelocations, solve_below, the forward transit search) are not undone.
+OLDER_PRESETS = [
+    _older(
+        "relopush-bo",
+        1,
+        "no forward check; seeds skipped above 1.0 m of violation" + ROUNDING,
+        None,
+        {"max_seed_violation": 1.0},
+    ),
+    _older("relopush-bo", 2, "the forward check, its witnesses not carried over" + ROUNDING, _FORWARD_CHECK_ONLY),
+    _older(
+        "relopush-bo",
+        3,
+        "backjumping stops at a culprit already learned",
+        _optimised(backjump_past_learned=False)["options"]["dfs"],
+    ),
+    _older(
+        "relopush-bo",
+        4,
+        "no prerelocation screens: the same plans as v5, more optimiser calls",
+        _optimised()["options"]["dfs"],
+    ),
+    _older(
+        "relopush-boss",
+        1,
+        "no forward check, no virtual seeds, a straight of -1e-16 m is no construction, seeds skipped"
+        " above 1.0 m of violation" + ROUNDING,
+        None,
+        {"virtual_seeds": False, "straight_tolerance": 0.0, "max_seed_violation": 1.0},
+    ),
+    _older(
+        "relopush-boss",
+        2,
+        "the forward check, its witnesses not carried over; no virtual seeds" + ROUNDING,
+        _FORWARD_CHECK_ONLY,
+        {"virtual_seeds": False},
+    ),
+    _older("relopush-boss", 3, "the forward check, its witnesses not carried over", _FORWARD_CHECK_ONLY),
+    _older(
+        "relopush-boss",
+        4,
+        "backjumping stops at a culprit already learned",
+        _optimised(backjump_past_learned=False)["options"]["dfs"],
+    ),
+    _older(
+        "relopush-boss",
+        5,
+        "no prerelocation screens: the same plans as v6, more optimiser calls",
+        _optimised()["options"]["dfs"],
+    ),
 ]

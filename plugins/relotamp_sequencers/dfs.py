@@ -48,6 +48,14 @@ class DepthFirstSequencer(Sequencer):
     an earlier one is found; off, a dead end whose latest culprit is already learned learns
     nothing and does not jump.
 
+    `carry_witnesses` (on; off reproduces relopush-boss-v3 and older, relopush-bo-v2 and
+    older): a prerelocation witness of the forward check that passes the exact check in the
+    child state also joins the child's candidates (rebuilt there, `CandidateQueue.
+    objects_with_candidates`); off, it only counts its object as placeable, and the child
+    offers the prerelocations its own optimiser calls find.  Why: an optimiser restarted
+    among more obstacles may not find the witness again, which stranded objects that held a
+    valid prerelocation.
+
     `recheck_unplaceable` (on in every preset): the forward check after a realised
     candidate also solves the prerelocations of objects that had no candidate before it, so
     that one which gains a prerelocation there is protected further down.  Off, it solves
@@ -71,6 +79,7 @@ class DepthFirstSequencer(Sequencer):
         prerelocation_screens: bool = False,
         backjump_past_learned: bool = True,
         recheck_unplaceable: bool = True,
+        carry_witnesses: bool = True,
     ):
         if max_candidates_per_depth is not None and max_candidates_per_depth < 1:
             raise ValueError("max_candidates_per_depth must be >= 1 or None")
@@ -80,6 +89,7 @@ class DepthFirstSequencer(Sequencer):
             ("prerelocation_screens", prerelocation_screens),
             ("backjump_past_learned", backjump_past_learned),
             ("recheck_unplaceable", recheck_unplaceable),
+            ("carry_witnesses", carry_witnesses),
         ):
             if not isinstance(value, bool):
                 raise ValueError(f"{name} must be true or false, got {value!r}")
@@ -89,6 +99,7 @@ class DepthFirstSequencer(Sequencer):
         self.prerelocation_screens = prerelocation_screens
         self.backjump_past_learned = backjump_past_learned
         self.recheck_unplaceable = recheck_unplaceable
+        self.carry_witnesses = carry_witnesses
 
     def run(self, ctx: PlanningContext) -> SearchOutcome:
         return _DepthFirstRun(self).run(ctx)
@@ -105,6 +116,7 @@ class _DepthFirstRun:
         self.prerelocation_screens = options.prerelocation_screens
         self.backjump_past_learned = options.backjump_past_learned
         self.recheck_unplaceable = options.recheck_unplaceable
+        self.carry_witnesses = options.carry_witnesses
 
     def run(self, ctx: PlanningContext) -> SearchOutcome:
         ctx.prerelocation_screens = PrerelocationScreens() if self.prerelocation_screens else None
@@ -181,7 +193,7 @@ class _DepthFirstRun:
             with ctx.stats.phase("forward_check"):
                 child = candidates(ctx, step.state, PTGraph(ctx, step.state))
                 only = None if self.recheck_unplaceable else set(placeable)
-                still = child.objects_with_candidates(placeable, only)
+                still = child.objects_with_candidates(placeable, only, carry=self.carry_witnesses)
             if (set(placeable) & set(step.state.unarranged)) - set(still):
                 self.deferred += 1
                 deferred.append((cand.obj, step, child, still))

@@ -160,6 +160,22 @@ def carried_over(ctx: PlanningContext, state: WorldState, cand: Candidate) -> Ca
     return dataclasses.replace(cand, cost=cost, prerelocation=rebuilt)
 
 
+def still_free(ctx: PlanningContext, state: WorldState, cand: Candidate) -> bool:
+    """Does a prerelocation candidate found in an earlier state pass the exact check in
+    `state` (both pushes free, P1 from where the object is now; the departure face
+    approachable)?  The forward check's test before witnesses were carried over
+    (`carried_over` also tests the start face and finite lengths, and rebuilds the
+    candidate); kept for `objects_with_candidates(carry=False)`, which older presets use."""
+    pre, j, k, g = cand.prerelocation, cand.obj, cand.start_face, cand.goal_face
+    at = ctx.pushing_poses(j, np.asarray(pre.o_pre, dtype=float))
+    b = pre.departure_face
+    p1 = arrival_pushes(ctx, state, j, at[k][None], np.array([k]))
+    p2 = departure_pushes(ctx, state, j, at[b][None], np.array([b]), np.array([g]))
+    if not (p1.free()[0] and p2.free()[0]):
+        return False
+    return bool(departures_approachable(ctx, state, j, at[b][None])[0])
+
+
 def reachable_start_faces(ctx: PlanningContext, state: WorldState, j: int) -> np.ndarray:
     """(K,) can the robot drive into the pushing pose of each face of object j (or is it there)?"""
     starts = ctx.pushing_poses(j, state.poses[j])
@@ -235,7 +251,10 @@ class CandidateQueue:
                 heapq.heappush(heap, (*_key(cand.cost, 0), cand.obj, cand.start_face, cand.goal_face, cand))
 
     def objects_with_candidates(
-        self, witnesses: dict[int, Candidate] | None = None, solve_only: set[int] | None = None
+        self,
+        witnesses: dict[int, Candidate] | None = None,
+        solve_only: set[int] | None = None,
+        carry: bool = True,
     ) -> dict[int, Candidate]:
         """A candidate for each object that has one: a route, else a prerelocation.
 
@@ -246,7 +265,11 @@ class CandidateQueue:
         succeeds; each solved problem takes its place in the queue as in `_fill`, so the
         queue's order is unchanged.  Past the deadline an unsolved object counts, with no
         candidate to show (None): unknown is not dead.  `solve_only`: prerelocations are
-        solved only for these objects; another object without a route is left out."""
+        solved only for these objects; another object without a route is left out.
+        `carry=False` (the forward check before relopush-bo-v3 / relopush-boss-v4): a
+        witness counts when its pushes and departure face still pass (`still_free`, the
+        check as it was then) and is passed on as it was found, but it does not join the
+        queue: this state's candidates are its routes and its own solved problems only."""
         sh = self._shared
         ctx, state, heap = sh["ctx"], sh["state"], sh["heap"]
         have: dict[int, Candidate] = {}
@@ -262,6 +285,11 @@ class CandidateQueue:
         done: set[int] = set()  # ids of the pending entries solved here
         for obj in sorted(pending):
             w = (witnesses or {}).get(obj)
+            if w is not None and w.prerelocation is not None and not carry:
+                if still_free(ctx, state, w):
+                    have[obj] = w
+                    continue
+                w = None
             w = None if w is None or w.prerelocation is None else carried_over(ctx, state, w)
             if w is not None:
                 # the witness is a candidate here too: an optimiser started afresh among
