@@ -96,3 +96,17 @@ def test_no_long_function_without_a_reason():
             if lines > 80 and "on purpose" not in doc:
                 long.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name}: {lines} lines")
     assert not long, "split these, or say in the docstring why they are one function:\n" + "\n".join(long)
+
+
+def test_the_architecture_page_lists_every_built_in_plugin():
+    """docs/architecture.md: the entry-point block and the plugin table as pyproject.toml has them."""
+    import re
+    import tomllib
+
+    entry_points = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]["entry-points"]
+    docs = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    block = re.search(r"```toml\n\[project.entry-points.relotamp\]\n(.*?)```", docs, flags=re.S).group(1)
+    shown = dict(re.findall(r'^([\w-]+) = "([\w.]+)"$', block, flags=re.M))
+    assert shown == entry_points["relotamp"]
+    for name, module in entry_points["relotamp"].items():
+        assert f"| `{name}` | `{module.split('.')[0]}` |" in docs, f"{name} is missing from the plugin table"
