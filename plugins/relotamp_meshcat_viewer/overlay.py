@@ -1,5 +1,5 @@
 """The page's overlay: a legend (the scene's colours, `relotamp.scene.legend`), a metre
-scale bar, and a top view that frames the room in the middle of the window at any size
+scale bar, an executed run's summary (`relotamp view --run`), and a top view that frames the room in the middle of the window at any size
 (Meshcat's own resize keeps the left edge and stretches to the right, so the room sat in
 the left half of a wide window).  Plain HTML, CSS and a small script reading the page's
 JSON manifest; it needs no network."""
@@ -17,6 +17,9 @@ STYLE = """
 #relotamp-legend .row { display: flex; align-items: center; gap: 6px; white-space: nowrap; }
 #relotamp-legend .swatch { width: 18px; height: 11px; flex: none; box-sizing: border-box; }
 #relotamp-scale { left: 10px; bottom: 10px; }
+#relotamp-run { position: fixed; z-index: 10; font: 12px/1.35 sans-serif; color: #1a1a1a; right: 10px; bottom: 10px;
+  max-width: 360px; background: rgba(255,255,255,0.88); border: 1px solid #c2189b; border-radius: 4px; padding: 6px 8px; }
+#relotamp-run b { color: #c2189b; }
 #relotamp-scale .bar { height: 6px; border: 2px solid #1a1a1a; border-top: none; box-sizing: border-box; }
 </style>
 """
@@ -79,12 +82,32 @@ def _swatch(entry: dict[str, Any]) -> str:
     return f'<span class="swatch" style="{style}"></span>'
 
 
-def overlay_html(legend: list[dict[str, Any]]) -> str:
-    """The overlay's markup for these legend entries (`LegendEntry.as_dict()`)."""
+def run_box(run: dict[str, Any] | None) -> str:
+    """A box (bottom right) that says how an executed run ended: outcome, reason, message,
+    cross-track maximum, its length (the manifest's `run`)."""
+    if not run:
+        return ""
+    esc = html_lib.escape
+    ct = run.get("cross_track_max")
+    rows = [
+        f"<b>executed run</b> ({esc(str(run['record']))})",
+        f"outcome: {esc(run['outcome'])} ({esc(run['reason'])})",
+        esc(run["message"]),
+        "cross-track max: " + ("-" if ct is None else f"{100 * ct:.2f} cm"),
+        f"{run['duration']:.1f} s, {run['car_poses']} car poses, {run['commands']} commands"
+        + (f", {run['replans']} re-plan(s)" if run.get("replans") else ""),
+    ]
+    return '<div id="relotamp-run">' + "".join(f"<div>{r}</div>" for r in rows if r) + "</div>"
+
+
+def overlay_html(legend: list[dict[str, Any]], run: dict[str, Any] | None = None) -> str:
+    """The overlay's markup for these legend entries (`LegendEntry.as_dict()`) and, given
+    the manifest's `run`, the executed run's summary."""
     rows = "".join(f'<div class="row">{_swatch(e)}<span>{html_lib.escape(e["label"])}</span></div>' for e in legend)
     return (
         STYLE
         + f'<div id="relotamp-legend">{rows}</div>'
+        + run_box(run)
         + '<div id="relotamp-scale" style="display:none"><div class="bar"></div><div class="label"></div></div>'
         + SCRIPT
     )

@@ -16,6 +16,10 @@ Scene tree (every folder can be toggled in Meshcat's "Open Controls" ▸ Scene p
     /relotamp/ptgraph/infeasible/<reason>  infeasible candidates by reason (on request)
     /relotamp/landscape/a<i>_<obj>         cost landscape of a prerelocation (on request):
                                            heatmap, optimum (o_pre), seeds
+    /relotamp/run/path                     an executed run's car path (`--run`, magenta)
+    /relotamp/run/robot                    the executed car's outline, at its final pose
+                                           (animated by `relotamp view`)
+    /relotamp/run/objects/<object>         observed objects' outlines, final poses
 
 Everything is built from triangle meshes and line segments (no mesh files), so the
 self-contained HTML needs nothing else.  Heights: floor at z = 0, goal tiles 4 mm, paths
@@ -157,7 +161,8 @@ def draw_scene(meshcat, scene: Scene, *, labels: bool = True, graph_visible: boo
         _draw_graph(meshcat, scene, graph_visible)
     if scene.landscape is not None:
         draw_landscape(meshcat, scene.landscape)
-    return {"robot": f"{ROOT}/robot", **moving}
+    run = _draw_executed(meshcat, scene) if scene.executed is not None else {}
+    return {"robot": f"{ROOT}/robot", **moving, "run": run}
 
 
 def _pose(x: float, y: float, theta: float = 0.0, z: float = 0.0):
@@ -265,6 +270,44 @@ def _draw_paths(meshcat, scene: Scene) -> None:
             continue
         leaf = f"a{a:02d}" + (f"_{safe(obj)}" if obj else "")
         meshcat.SetTriangleMesh(f"{ROOT}/plan/path/{kind}/{leaf}", *strip, rgba(PATH_COLOURS[kind]))
+
+
+Z_RUN = Z_PATH + 0.001
+
+
+def _draw_executed(meshcat, scene: Scene) -> dict[str, object]:
+    """The executed run (magenta): the car's path as a thinner ribbon over the plan's,
+    and outlines (with a translucent fill) of the car and the observed objects at their
+    final poses; returns the moving paths {"robot": path, "objects": {name: path}}."""
+    run = scene.executed
+    colour = PALETTE["executed"]
+    base = f"{ROOT}/run"
+    strip = ribbon(run.xy, 0.5 * PATH_WIDTH, Z_RUN)
+    if strip is not None:
+        meshcat.SetTriangleMesh(f"{base}/path", *strip, rgba(colour))
+    robot = f"{base}/robot"
+    meshcat.SetLineSegments(
+        f"{robot}/outline", *outline_segments(scene.robot_body_xy, ROBOT_HEIGHT + 0.02), 2.0, rgba(colour)
+    )
+    V, F = prism(scene.robot_body_xy, 0.0, ROBOT_HEIGHT + 0.015)
+    meshcat.SetTriangleMesh(f"{robot}/body", V, F, rgba(colour, 0.35))
+    meshcat.SetTransform(robot, _pose(*run.car_final))
+    objects = {}
+    bodies = {o.name: o.body_xy for o in scene.objects}
+    for name, pose in run.objects_final.items():
+        path = f"{base}/objects/{safe(name)}"
+        body = bodies[name]
+        meshcat.SetLineSegments(f"{path}/outline", *outline_segments(body, OBJECT_HEIGHT + 0.02), 2.0, rgba(colour))
+        V, F = prism(body, 0.0, OBJECT_HEIGHT + 0.015)
+        meshcat.SetTriangleMesh(f"{path}/body", V, F, rgba(colour, 0.35))
+        meshcat.SetTransform(path, _pose(*pose))
+        objects[name] = path
+    # the summary as text below the room: in the live view too, which has no HTML overlay
+    x0, y0, x1, _ = scene.bounds
+    text = f"{base}/summary"
+    if set_text(meshcat, text, "executed: " + run.summary, colour, 0.5 * LABEL_HEIGHT):
+        meshcat.SetTransform(text, _pose(0.5 * (x0 + x1), y0 - WALL - 0.06, z=Z_LABEL))
+    return {"robot": robot, "objects": objects}
 
 
 def _draw_prerelocations(meshcat, scene: Scene, labels: bool) -> None:

@@ -24,6 +24,7 @@ from relotamp.interfaces.viewer import Viewer
 
 if TYPE_CHECKING:
     from relotamp.plan.model import Plan
+    from relotamp.run_record import ExecutedRun
     from relotamp.task.model import Task
 
 CAMERAS = ("top", "3d")
@@ -89,24 +90,31 @@ class MeshcatViewer(Viewer):
         self._live = None  # the Meshcat that `show` serves
         self.last_manifest: dict[str, Any] | None = None
 
+    #: `show` and `export_html` take `run=` (an executed run beside the plan)
+    supports_run = True
+
     # ------------------------------------------------------------------ Viewer API
-    def show(self, task: Task, plan: Plan | None = None) -> str:
+    def show(self, task: Task, plan: Plan | None = None, *, run: ExecutedRun | None = None) -> str:
         """Serve the scene on localhost and return its URL (valid while this object lives)."""
         if self._live is None:
             self._live = self._new_meshcat(self.port)
-        self._build(self._live, task, plan)
+        self._build(self._live, task, plan, run)
         return self._live.web_url()
 
-    def export_html(self, task: Task, plan: Plan | None, path: Path, overwrite: bool = False) -> Path:
+    def export_html(
+        self, task: Task, plan: Plan | None, path: Path, overwrite: bool = False, *, run: ExecutedRun | None = None
+    ) -> Path:
         """Write the self-contained page to `path` (refuses an existing file unless
-        `overwrite`); returns the path."""
+        `overwrite`); returns the path.  With `run`, the executed run beside the plan:
+        its car path, the car (and observed objects) animated on the timed plan's clock,
+        and a summary box."""
         path = Path(path)
         if path.is_dir():
             raise InputError(f"{path} is a directory; give a file name such as out/plan.html")
         if path.exists() and not overwrite:
             raise InputError(f"{path} exists; pass --force to overwrite it")
         meshcat = self._live if self._live is not None else self._new_meshcat(None)
-        manifest = self._build(meshcat, task, plan)
+        manifest = self._build(meshcat, task, plan, run)
         page = with_manifest(meshcat.StaticHtml(), manifest, title=f"relotamp · {task.name or 'task'}")
         return write_text_atomic(path, page)
 
@@ -127,22 +135,29 @@ class MeshcatViewer(Viewer):
         except RuntimeError as exc:
             raise InputError(f"cannot start Meshcat: {exc}") from None
 
-    def _build(self, meshcat, task: Task, plan: Plan | None) -> dict[str, Any]:
+    def _build(self, meshcat, task: Task, plan: Plan | None, run: ExecutedRun | None = None) -> dict[str, Any]:
         from relotamp.scene import build_scene, check_plan_for_task
         from relotamp.scene.legend import legend_entries
-        from relotamp_meshcat_viewer.animation import add_animation, plan_timeline
+        from relotamp_meshcat_viewer.animation import add_animation, plan_timeline, run_timeline
         from relotamp_meshcat_viewer.scene import ROOT, draw_scene
 
         if plan is not None:
             check_plan_for_task(task, plan)
-        scene = build_scene(task, plan, graph=self.graph, infeasible=self.infeasible, landscape=self.landscape)
+        scene = build_scene(task, plan, graph=self.graph, infeasible=self.infeasible, landscape=self.landscape, run=run)
         graph_visible = self.graph_visible if self.graph_visible is not None else plan is None
         meshcat.DeleteRecording()
         info = draw_scene(meshcat, scene, labels=self.labels, graph_visible=graph_visible)
         bounds = self._set_camera(meshcat, scene.bounds)
         animation = None
         if plan is not None and plan.actions:
-            timeline = plan_timeline(task, plan, speed=self.speed, fps=self.fps, pause=self.pause)
+            # beside a run, the plan plays on its timed clock, the one the car drove by
+            timed = run is not None
+            timeline = plan_timeline(task, plan, speed=self.speed, fps=self.fps, pause=self.pause, timed=timed)
+            also = ()
+            if run is not None:
+                moving = info["run"]
+                executed = run_timeline(run, tuple(n for n in moving["objects"] if n in run.objects), self.fps)
+                also = ((executed, moving["robot"], moving["objects"]),)
             add_animation(
                 meshcat,
                 timeline,
@@ -152,8 +167,15 @@ class MeshcatViewer(Viewer):
                 z=info["z"],
                 autoplay=self.autoplay,
                 loop=self.loop,
+                also=also,
             )
-            animation = {"fps": timeline.fps, "frames": timeline.n_frames, "duration": timeline.duration}
+            frames = max([timeline.n_frames, *(t.n_frames for t, _, _ in also)])
+            animation = {
+                "fps": timeline.fps,
+                "frames": frames,
+                "duration": (frames - 1) / timeline.fps,
+                "clock": "timed plan" if timed else f"{self.speed:g} m/s with pauses",
+            }
         manifest = {
             "task": task.name,
             "root": ROOT,
@@ -184,6 +206,7 @@ class MeshcatViewer(Viewer):
                 "visible": bool(graph_visible),
             },
             "animation": animation,
+            "run": None if run is None else run_manifest(run, info["run"], scene),
             "landscape": None
             if scene.landscape is None
             else {
@@ -228,6 +251,34 @@ class MeshcatViewer(Viewer):
         return {"xmin": x0, "xmax": x1, "ymin": y0, "ymax": y1}
 
 
+def run_manifest(run: ExecutedRun, paths: dict[str, Any], scene: Any) -> dict[str, Any]:
+    """The executed run in the page's manifest: its file, how it ended, its figures, its
+    final poses and the scene paths that show it."""
+    from relotamp_meshcat_viewer.scene import ROOT
+
+    def finite(v: float) -> float | None:
+        return float(v) if math.isfinite(v) else None
+
+    return {
+        "record": str(run.path),
+        "outcome": run.outcome,
+        "reason": run.reason,
+        "message": run.message,
+        "cross_track_max": finite(run.cross_track_max),
+        "cross_track_median": finite(run.cross_track_median),
+        "replans": run.replans,
+        "duration": run.duration,
+        "car_poses": len(run.car),
+        "commands": run.n_commands,
+        "summary": scene.executed.summary,
+        "car_final": [float(v) for v in run.final_car],
+        "objects_final": {n: [float(v) for v in p] for n, p in scene.executed.objects_final.items()},
+        "path": f"{ROOT}/run/path",
+        "robot": paths["robot"],
+        "objects": paths["objects"],
+    }
+
+
 def with_manifest(page: str, manifest: dict[str, Any], title: str) -> str:
     """Meshcat's page with a <title>, the JSON manifest and the overlay (legend, metre
     scale, the room framed to the window) inserted before </body>."""
@@ -236,6 +287,6 @@ def with_manifest(page: str, manifest: dict[str, Any], title: str) -> str:
     page = page.replace("<title>Drake MeshCat</title>", f"<title>{html_lib.escape(title)}</title>", 1)
     blob = json.dumps(manifest, separators=(",", ":")).replace("</", "<\\/")
     script = f'<script type="application/json" id="relotamp-scene">{blob}</script>\n'
-    script += overlay_html(manifest.get("legend", []))
+    script += overlay_html(manifest.get("legend", []), manifest.get("run"))
     at = page.rfind("</body>")
     return page[:at] + script + page[at:] if at >= 0 else page + script

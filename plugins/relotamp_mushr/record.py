@@ -1,6 +1,6 @@
 """The record of an executed run: JSON lines of commands, poses and events with stamps.
 
-Line types: `meta` (first: task, plan, topics, clock scale, start time), `pose` (body
+Line types: `meta` (first: task name and hash, plan hash, topics, clock scale, start time), `pose` (body
 `car` or an object name; receive time `t` on the executor's clock, the message `stamp`,
 room-frame x, y, theta), `command` (time sent, speed, steering, action, plan index),
 `event` (start, stop, re-plan, with a message) and `end` (the `ExecutionReport`).  The
@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from relotamp.errors import InputError
+from relotamp.run_record import read_lines
 
 
 class RunRecord:
@@ -57,5 +58,6 @@ def _plain(value: Any) -> Any:
 
 
 def read_record(path: Path) -> list[dict[str, Any]]:
-    """The lines of a record file (for tests, `view` and reports)."""
-    return [json.loads(line) for line in Path(path).read_text(encoding="utf-8").splitlines() if line.strip()]
+    """The lines of a record file, raw (`relotamp.run_record.load_run` parses them for
+    `view --run` and `simulate --run`; this is the same reader)."""
+    return read_lines(path)

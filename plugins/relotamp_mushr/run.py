@@ -25,9 +25,10 @@ import numpy as np
 
 from relotamp.interfaces.controller import CarState, Controller, DriveCommand
 from relotamp.interfaces.executor import ExecutionReport
-from relotamp.plan.model import Plan
+from relotamp.plan.model import Plan, task_hash
 from relotamp.rosbridge import messages
 from relotamp.rosbridge.client import LinkError, RosbridgeClient
+from relotamp.run_record import plan_hash
 from relotamp.task.model import Task
 from relotamp_mushr.config import ExecConfig
 from relotamp_mushr.feed import Clock, PoseTrack
@@ -108,6 +109,8 @@ class Run:
     def _meta(self) -> dict[str, Any]:
         return {
             "task": self.task.name,
+            "task_hash": task_hash(self.task),
+            "plan_hash": plan_hash(self.plan),
             "url": self.config.url,
             "ros": self.topics.ros,
             "command_topic": self.topics.command,

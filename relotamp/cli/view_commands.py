@@ -133,12 +133,16 @@ def view(
         None, "--screenshot", help="render the page in headless Chromium and save a PNG (needs `chromium`)"
     ),
     window: str = typer.Option("800x1000", "--window", help="screenshot size WIDTHxHEIGHT in pixels"),
+    run_file: Path | None = typer.Option(
+        None, "--run", metavar="RUN.jsonl", help="an executed run (`execute --record`) to show beside the plan"
+    ),
     force: bool = typer.Option(False, "--force", help="overwrite existing --html/--screenshot files"),
 ) -> None:
     """Show a task (and a plan with its animation) in Meshcat.
 
     Serves live on localhost, prints the URL and waits until Ctrl-C; `--html FILE` writes
-    one self-contained page that opens offline (add `--serve` to serve as well).
+    one self-contained page that opens offline (add `--serve` to serve as well).  `--run`
+    adds an executed run: the car's path, the car animated beside the plan, a summary.
     """
     if camera not in CAMERAS:
         raise InputError(f"--camera must be one of {', '.join(CAMERAS)}, got {camera!r}")
@@ -149,7 +153,14 @@ def view(
     browser = _chromium() if screenshot is not None else None
     if serve is None:
         serve = html is None and screenshot is None
+    if run_file is not None and plan_file is None:
+        raise InputError("--run needs the PLAN the run executed")
     task, plan = _load(task_file, plan_file)
+    run = None
+    if run_file is not None:
+        from relotamp.run_record import load_checked_run
+
+        run = load_checked_run(run_file, task, plan)
     v = create_viewer(
         viewer,
         camera=camera,
@@ -160,23 +171,30 @@ def view(
         port=port,
         **({"landscape": landscape} if landscape is not None else {}),
     )
+    with_run = {}
+    if run is not None:
+        if not getattr(v, "supports_run", False):
+            raise InputError(f"--run: viewer '{viewer}' cannot show an executed run")
+        with_run = {"run": run}
     with outputs:  # both files or neither
         page = None
         if html is not None:
             with outputs.writing(html) as page:
-                v.export_html(task, plan, page, overwrite=True)
+                v.export_html(task, plan, page, overwrite=True, **with_run)
         if screenshot is not None:
             with tempfile.TemporaryDirectory() as tmp, outputs.writing(screenshot) as png:
-                page = page if page is not None else v.export_html(task, plan, Path(tmp) / "view.html")
+                page = page if page is not None else v.export_html(task, plan, Path(tmp) / "view.html", **with_run)
                 render_screenshot(browser, page, png, size)
         outputs.commit()
+    if run is not None:
+        err.print(f"executed run {run_file}: {run.summary()}", markup=False, highlight=False)
     if html is not None:
         out.print(f"HTML view written to {html}", markup=False, highlight=False)
     if screenshot is not None:
         out.print(f"screenshot written to {screenshot}", markup=False, highlight=False)
     if not serve:
         return
-    url = v.show(task, plan)
+    url = v.show(task, plan, **with_run)
     out.print(url, markup=False, highlight=False, soft_wrap=True)
     err.print("serving on localhost; open the URL in a browser; Ctrl-C stops", highlight=False)
     try:

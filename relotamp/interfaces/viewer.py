@@ -16,7 +16,11 @@ class Viewer(ABC):
 
     Contract: `show` serves live and returns the URL; `export_html` writes one
     self-contained file and never overwrites an existing file unless `overwrite`.
+    A viewer that can show an executed run beside the plan (`relotamp view --run`) sets
+    `supports_run` and takes `run=` (a `relotamp.run_record.ExecutedRun`) in both.
     """
+
+    supports_run: bool = False
 
     @abstractmethod
     def show(self, task: Task, plan: Plan | None = None) -> str:

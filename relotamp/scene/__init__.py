@@ -17,6 +17,7 @@ from relotamp.scene.colours import (
 from relotamp.scene.graph import ptgraph_content
 from relotamp.scene.landscape import cost_landscape
 from relotamp.scene.model import (
+    ExecutedTrace,
     GraphEdge,
     GraphVertex,
     Landscape,
@@ -28,6 +29,7 @@ from relotamp.scene.model import (
 )
 
 __all__ = [
+    "ExecutedTrace",
     "GRAPH_COLOURS",
     "GRAPH_LABELS",
     "LANDSCAPE_CMAP",

@@ -15,10 +15,11 @@ from relotamp.errors import InputError
 from relotamp.plan.model import second_push
 from relotamp.scene.graph import ptgraph_content
 from relotamp.scene.landscape import cost_landscape
-from relotamp.scene.model import PathTrace, PrerelocationMark, Scene, SceneFixed, SceneObject
+from relotamp.scene.model import ExecutedTrace, PathTrace, PrerelocationMark, Scene, SceneFixed, SceneObject
 
 if TYPE_CHECKING:
     from relotamp.plan.model import Plan
+    from relotamp.run_record import ExecutedRun
     from relotamp.task.model import Task
 
 
@@ -42,13 +43,15 @@ def build_scene(
     spacing: float = 0.02,
     landscape: str | int | None = None,
     registry=None,
+    run: ExecutedRun | None = None,
 ) -> Scene:
     """The scene of `task` (and `plan`): plain geometry for figures and viewers.
 
     `graph` adds the PT-graph of the start state (needs the task's motion primitive, so it
     loads the plugins); `infeasible` adds its infeasible candidate edges with the reason;
     `landscape` (an object name or action index) adds the cost landscape of that
-    prerelocation of the plan (`cost_landscape`).
+    prerelocation of the plan (`cost_landscape`); `run` adds an executed run
+    (`relotamp.run_record.load_run`) beside the plan.
     """
     from relotamp.geometry import RobotFootprint
     from relotamp.task.room import room_of
@@ -85,7 +88,17 @@ def build_scene(
         if plan is None:
             raise InputError("a cost landscape needs a plan with a prerelocation")
         scene.landscape = cost_landscape(task, plan, landscape, registry=registry)
+    if run is not None:
+        scene.executed = executed_trace(task, run)
     return scene
+
+
+def executed_trace(task: Task, run: ExecutedRun) -> ExecutedTrace:
+    """The run's car path and final poses in scene form (objects the task does not have
+    are left out)."""
+    finals = {n: np.array(p) for n, p in run.final_objects().items() if n in {o.name for o in task.objects}}
+    outlines = {n: task.object(n).shape.polygon().at(p) for n, p in finals.items()}
+    return ExecutedTrace(run.car[:, 1:3].copy(), np.array(run.final_car), finals, outlines, run.summary())
 
 
 def _plan_content(task: Task, plan: Plan, spacing: float) -> tuple[list[PathTrace], list[PrerelocationMark]]:

@@ -35,6 +35,8 @@ PALETTE: dict[str, str] = {
     "fixed_obstacle": "#9c7a5b",
     "fixed_edge": "#3b2b1d",
     "map_occupied": "#4d4d4d",
+    # an executed run (`--run`): magenta, a colour no plan path or PT-graph edge uses
+    "executed": "#c2189b",
 }
 
 #: robot path colour by action kind

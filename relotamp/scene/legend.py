@@ -29,7 +29,7 @@ class LegendEntry:
 def legend_entries(scene: Scene) -> list[LegendEntry]:
     """The entries for what `scene` shows: objects, goals, robot, fixed obstacles and map
     cells when there are any, each path kind present,
-    prerelocation poses, PT-graph edge kinds, and a landscape's optimum and seeds."""
+    prerelocation poses, an executed run's path and poses, PT-graph edge kinds, and a landscape's optimum and seeds."""
     entries = [
         LegendEntry("object (start)", "patch", PALETTE["object_start"], PALETTE["object_edge"]),
         LegendEntry("goal", "patch", PALETTE["object_goal"], PALETTE["goal_edge"]),
@@ -47,6 +47,9 @@ def legend_entries(scene: Scene) -> list[LegendEntry]:
         entries.append(LegendEntry("prerelocation pose", "dashed", PALETTE["prerelocation_pose"]))
     gkinds = sorted({e.kind for e in scene.graph_edges}, key=list(GRAPH_COLOURS).index)
     entries += [LegendEntry("PT-graph: " + GRAPH_LABELS[k], "line", GRAPH_COLOURS[k]) for k in gkinds]
+    if scene.executed is not None:
+        entries.append(LegendEntry("executed path (record)", "line", PALETTE["executed"]))
+        entries.append(LegendEntry("executed car, objects (record)", "dashed", PALETTE["executed"]))
     land = scene.landscape
     if land is not None:
         entries.append(LegendEntry("prerelocation o_pre (optimum)", "marker", "#ffffff", "#000000", "*"))

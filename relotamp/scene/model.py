@@ -109,6 +109,19 @@ class Landscape:
         return lo, max(hi, lo + 1e-6)
 
 
+@dataclass(frozen=True)
+class ExecutedTrace:
+    """An executed run beside the plan (`relotamp.run_record`): the car's observed
+    rear-axle path (N, 2), its final pose, the observed objects' final poses and outlines,
+    and a one-line summary (outcome, reason, cross-track)."""
+
+    xy: np.ndarray
+    car_final: np.ndarray
+    objects_final: dict[str, np.ndarray]
+    objects_final_xy: dict[str, np.ndarray]
+    summary: str
+
+
 @dataclass
 class Scene:
     """Everything a figure or a viewer draws, in world coordinates (m)."""
@@ -129,6 +142,8 @@ class Scene:
     boundary: np.ndarray | None = None
     #: fixed obstacles, occupied map areas and walls (drawn apart from the movable objects)
     fixed: list[SceneFixed] = field(default_factory=list)
+    #: an executed run to show beside the plan (`build_scene(..., run=...)`)
+    executed: ExecutedTrace | None = None
 
     @property
     def robot_start_xy(self) -> np.ndarray:
