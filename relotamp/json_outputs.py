@@ -154,6 +154,26 @@ class ScenariosDoc(_Doc):
     scenarios: list[ScenarioDoc]
 
 
+class ExecutedRunDoc(_Doc):
+    """An executed run (`simulate --run RUN.jsonl`) beside the simulation: how it ended and,
+    for the objects the record observed (an `--object-feedback` run), where they ended and
+    their errors to their goals, measured as the simulation's (same tolerances)."""
+
+    record: str
+    outcome: str
+    reason: str
+    message: str
+    cross_track_max: float | None
+    cross_track_median: float | None
+    replans: int
+    duration: float = Field(description="seconds from the motion's start to the last car pose")
+    car_final_pose: tuple[float, float, float]
+    final_poses: dict[str, tuple[float, float, float]] = Field(description="observed objects only")
+    position_errors: dict[str, float]
+    heading_errors: dict[str, float]
+    within_tolerance: dict[str, bool]
+
+
 class SimulateDoc(_Doc):
     """`relotamp simulate --json`: a `SimulationReport` (docs/simulation.md says what each
     figure means) with the inputs it came from.  NaN figures (not measured) are null."""
@@ -185,6 +205,7 @@ class SimulateDoc(_Doc):
     real_time_factor: float | None
     cpu_real_time_factor: float | None
     failure_causes: list[str]
+    executed: ExecutedRunDoc | None = Field(None, description="the executed run of --run, when given")
 
 
 class ExecuteDoc(_Doc):
@@ -323,9 +344,37 @@ def scenarios_doc(scenarios: list[Any]) -> ScenariosDoc:
     return ScenariosDoc(scenarios=[_fields(ScenarioDoc, s) for s in scenarios])
 
 
-def simulate_doc(report: Any, task: str, plan: str, simulator: str, options: dict[str, Any]) -> SimulateDoc:
-    """A `SimulationReport` as a document."""
-    return SimulateDoc(task=task, plan=plan, simulator=simulator, options=options, **report.to_dict())
+def simulate_doc(
+    report: Any, task: str, plan: str, simulator: str, options: dict[str, Any], executed: Any = None
+) -> SimulateDoc:
+    """A `SimulationReport` as a document; `executed` an `ExecutedRunDoc` (`executed_doc`)."""
+    return SimulateDoc(
+        task=task, plan=plan, simulator=simulator, options=options, executed=executed, **report.to_dict()
+    )
+
+
+def executed_doc(run: Any, errors: Any) -> ExecutedRunDoc:
+    """An `ExecutedRun` and its `ObjectErrors` (`relotamp.run_record`) as a document."""
+    import math
+
+    def finite(v: float) -> float | None:
+        return v if math.isfinite(v) else None
+
+    return ExecutedRunDoc(
+        record=str(run.path),
+        outcome=run.outcome,
+        reason=run.reason,
+        message=run.message,
+        cross_track_max=finite(run.cross_track_max),
+        cross_track_median=finite(run.cross_track_median),
+        replans=run.replans,
+        duration=run.duration,
+        car_final_pose=run.final_car,
+        final_poses=errors.final_poses,
+        position_errors=errors.position_errors,
+        heading_errors=errors.heading_errors,
+        within_tolerance=errors.within_tolerance,
+    )
 
 
 def execute_doc(report: Any, task: str, plan: str, record: str | None) -> ExecuteDoc:

@@ -1,6 +1,6 @@
 """The `--html` replay: a Meshcat recording of the simulated run, with the plan's path,
 goals and prerelocations as a ghost drawn by the Meshcat viewer plugin (the same scene
-code as `relotamp view`)."""
+code as `relotamp view`), and an executed run's record as another (`simulate --run`)."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from relotamp.files import write_text_atomic
 
 if TYPE_CHECKING:
     from relotamp.plan.model import Plan
+    from relotamp.run_record import ExecutedRun
     from relotamp.task.model import Task
 
 #: what the viewer draws that the simulation shows itself (room, blocks, car, their labels)
@@ -34,13 +35,15 @@ def new_meshcat() -> Any:
         raise InputError(f"cannot start Meshcat: {exc}") from None
 
 
-def draw_ghost(meshcat: Any, task: Task, plan: Plan) -> None:
-    """The plan as a ghost: its paths by kind, goal tiles and names, prerelocation marks."""
+def draw_ghost(meshcat: Any, task: Task, plan: Plan, run: ExecutedRun | None = None) -> None:
+    """The plan as a ghost: its paths by kind, goal tiles and names, prerelocation marks;
+    with `run`, the executed run as a second ghost (its car path, the car and the observed
+    objects at their final poses, its summary), as `relotamp view --run` draws it."""
     from relotamp_meshcat_viewer.scene import ROOT, draw_scene
 
     from relotamp.scene import build_scene
 
-    draw_scene(meshcat, build_scene(task, plan, graph=False), labels=True, graph_visible=False)
+    draw_scene(meshcat, build_scene(task, plan, graph=False, run=run), labels=True, graph_visible=False)
     for leaf in _DUPLICATES:
         meshcat.Delete(f"{ROOT}/{leaf}")
 

@@ -13,6 +13,7 @@ from relotamp_drake_sim.run import RunParams
 
 if TYPE_CHECKING:
     from relotamp.plan.model import Plan
+    from relotamp.run_record import ExecutedRun
     from relotamp.task.model import Task
 
 _PHYSICS = set(PhysicsParams.__dataclass_fields__)
@@ -57,10 +58,11 @@ class DrakeSimulator(Simulator):
         progress: Callable[[float, float], None] | None = None,
         html: Path | None = None,
         overwrite: bool = False,
+        run: ExecutedRun | None = None,
     ) -> SimulationReport:
         """Simulate `plan`; `progress(t_sim, t_plan)` is called about once per simulated
         second; `html` writes a Meshcat page replaying the run (refusing to replace an
-        existing file unless `overwrite`)."""
+        existing file unless `overwrite`), with `run`, an executed run, as a second ghost."""
         if html is not None and Path(html).exists() and not overwrite:
             raise InputError(f"{html} exists; pass --force to overwrite it")
         from relotamp_drake_sim.report import make_report
@@ -79,7 +81,7 @@ class DrakeSimulator(Simulator):
             from relotamp_drake_sim.replay import draw_ghost, new_meshcat
 
             meshcat = new_meshcat()
-            draw_ghost(meshcat, task, plan)
+            draw_ghost(meshcat, task, plan, run)
         try:
             result = simulate_plan(
                 task, plan, controller, self.physics, self.params, meshcat=meshcat, progress=progress

@@ -306,7 +306,7 @@ def _draw_executed(meshcat, scene: Scene) -> dict[str, object]:
     x0, y0, x1, _ = scene.bounds
     text = f"{base}/summary"
     if set_text(meshcat, text, "executed: " + run.summary, colour, 0.5 * LABEL_HEIGHT):
-        meshcat.SetTransform(text, _pose(0.5 * (x0 + x1), y0 - WALL - 0.06, z=Z_LABEL))
+        meshcat.SetTransform(text, _pose(0.5 * (x0 + x1), y0 - WALL - 0.06, z=0.35))  # over any wall
     return {"robot": robot, "objects": objects}
 
 

@@ -138,7 +138,6 @@ class MeshcatViewer(Viewer):
     def _build(self, meshcat, task: Task, plan: Plan | None, run: ExecutedRun | None = None) -> dict[str, Any]:
         from relotamp.scene import build_scene, check_plan_for_task
         from relotamp.scene.legend import legend_entries
-        from relotamp_meshcat_viewer.animation import add_animation, plan_timeline, run_timeline
         from relotamp_meshcat_viewer.scene import ROOT, draw_scene
 
         if plan is not None:
@@ -148,34 +147,7 @@ class MeshcatViewer(Viewer):
         meshcat.DeleteRecording()
         info = draw_scene(meshcat, scene, labels=self.labels, graph_visible=graph_visible)
         bounds = self._set_camera(meshcat, scene.bounds)
-        animation = None
-        if plan is not None and plan.actions:
-            # beside a run, the plan plays on its timed clock, the one the car drove by
-            timed = run is not None
-            timeline = plan_timeline(task, plan, speed=self.speed, fps=self.fps, pause=self.pause, timed=timed)
-            also = ()
-            if run is not None:
-                moving = info["run"]
-                executed = run_timeline(run, tuple(n for n in moving["objects"] if n in run.objects), self.fps)
-                also = ((executed, moving["robot"], moving["objects"]),)
-            add_animation(
-                meshcat,
-                timeline,
-                info["robot"],
-                info["objects"],
-                info["labels"],
-                z=info["z"],
-                autoplay=self.autoplay,
-                loop=self.loop,
-                also=also,
-            )
-            frames = max([timeline.n_frames, *(t.n_frames for t, _, _ in also)])
-            animation = {
-                "fps": timeline.fps,
-                "frames": frames,
-                "duration": (frames - 1) / timeline.fps,
-                "clock": "timed plan" if timed else f"{self.speed:g} m/s with pauses",
-            }
+        animation = self._animate(meshcat, task, plan, run, info) if plan is not None and plan.actions else None
         manifest = {
             "task": task.name,
             "root": ROOT,
@@ -221,6 +193,40 @@ class MeshcatViewer(Viewer):
         }
         self.last_manifest = manifest
         return manifest
+
+    def _animate(
+        self, meshcat, task: Task, plan: Plan, run: ExecutedRun | None, info: dict[str, Any]
+    ) -> dict[str, Any]:
+        """Set the animation (the plan's robot and objects; an executed run's car and
+        observed objects beside them) and return its manifest entry."""
+        from relotamp_meshcat_viewer.animation import add_animation, plan_timeline, run_timeline
+
+        # beside a run, the plan plays on its timed clock, the one the car drove by
+        timed = run is not None
+        timeline = plan_timeline(task, plan, speed=self.speed, fps=self.fps, pause=self.pause, timed=timed)
+        also = ()
+        if run is not None:
+            moving = info["run"]
+            executed = run_timeline(run, tuple(n for n in moving["objects"] if n in run.objects), self.fps)
+            also = ((executed, moving["robot"], moving["objects"]),)
+        add_animation(
+            meshcat,
+            timeline,
+            info["robot"],
+            info["objects"],
+            info["labels"],
+            z=info["z"],
+            autoplay=self.autoplay,
+            loop=self.loop,
+            also=also,
+        )
+        frames = max([timeline.n_frames, *(t.n_frames for t, _, _ in also)])
+        return {
+            "fps": timeline.fps,
+            "frames": frames,
+            "duration": (frames - 1) / timeline.fps,
+            "clock": "timed plan" if timed else f"{self.speed:g} m/s with pauses",
+        }
 
     def _set_camera(self, meshcat, room: tuple[float, float, float, float]) -> dict[str, float]:
         from pydrake.math import RigidTransform, RotationMatrix

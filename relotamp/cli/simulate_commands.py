@@ -96,13 +96,18 @@ def load_checked(task_source: str, plan_path: Path) -> tuple[Any, Any]:
     return task, plan
 
 
-def run_one(sim: Any, task: Any, plan: Any, label: str, html: Path | None = None, force: bool = False) -> Any:
-    """Simulate with a progress bar in simulated seconds (plain lines off a terminal)."""
+def run_one(
+    sim: Any, task: Any, plan: Any, label: str, html: Path | None = None, force: bool = False, run: Any = None
+) -> Any:
+    """Simulate with a progress bar in simulated seconds (plain lines off a terminal);
+    `run`, an executed run, is drawn in the `html` replay as a ghost."""
     kwargs: dict[str, Any] = {}
     if html is not None:
         if not getattr(sim, "supports_html", False):
             raise InputError("this simulator cannot write an --html replay")
         kwargs.update(html=html, overwrite=force)
+        if run is not None:
+            kwargs["run"] = run
     if not getattr(sim, "supports_html", False):
         return sim.simulate(task, plan)
     with progress_bar() as bar:
@@ -124,26 +129,75 @@ def _mm(v: float) -> str:
     return f"{1000 * v:.1f}" if math.isfinite(v) else "-"
 
 
-def report_table(report: Any, title: str) -> Table:
+def _yes(ok: bool) -> str:
+    return "[green]yes[/]" if ok else "[red]no[/]"
+
+
+def report_table(report: Any, title: str, executed: Any = None) -> Table:
+    """Per object the simulated errors; with `executed` (`ObjectErrors` of an executed run
+    that observed objects) the executed ones beside them."""
     table = Table(title=title, title_justify="left")
-    for col in ("object", "position error (mm)", "heading error (rad)", "within tolerance", "max slip (mm, rad)"):
-        table.add_column(col, justify="left" if col in ("object", "within tolerance") else "right")
+    cols = ["object", "position error (mm)", "heading error (rad)", "within tolerance", "max slip (mm, rad)"]
+    if executed is not None and executed.final_poses:
+        cols += ["executed: position (mm)", "heading (rad)", "within"]
+    for i, col in enumerate(cols):
+        table.add_column(col, justify="left" if i in (0, 3, 7) else "right")
     for name in report.final_poses:
         ok = report.within_tolerance.get(name, False)
         slip = report.max_slip.get(name)
         slipped = any(s.object == name for s in report.slips)
-        table.add_row(
+        row = [
             name,
             _mm(report.position_errors[name]),
             f"{report.heading_errors[name]:.3f}",
-            "[green]yes[/]" if ok else "[red]no[/]",
+            _yes(ok),
             ("-" if slip is None else f"{_mm(slip[0])}, {slip[1]:.3f}") + (" [red]slipped[/]" if slipped else ""),
-        )
+        ]
+        if len(cols) > 5:
+            seen = name in executed.final_poses
+            row += [
+                _mm(executed.position_errors[name]) if seen else "-",
+                f"{executed.heading_errors[name]:.3f}" if seen else "-",
+                _yes(executed.within_tolerance[name]) if seen else "not observed",
+            ]
+        table.add_row(*row)
     return table
 
 
-def print_report(report: Any, label: str) -> None:
-    out.print(report_table(report, f"{label}: {report.message}"))
+def _pose(p: Any) -> str:
+    return f"({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f})"
+
+
+def print_executed(report: Any, run: Any, executed: Any) -> None:
+    """The executed run's lines under the table: how it ended, where the car ended
+    against the simulated car, and whether the record observed objects."""
+    out.print(f"executed run {run.path}: {run.summary()}", markup=False, highlight=False)
+    sim_car = report.extra.get("car_final_pose")
+    car = f"the executed car ended at {_pose(run.final_car)}"
+    if sim_car is not None and len(sim_car) == 3:
+        gap = math.hypot(run.final_car[0] - sim_car[0], run.final_car[1] - sim_car[1])
+        car += f", the simulated one at {_pose(sim_car)} ({_mm(gap)} mm apart)"
+    out.print(car, markup=False, highlight=False)
+    if not executed.final_poses:
+        out.print(
+            "the record has no object poses (execute with --object-feedback to record them)",
+            markup=False,
+            highlight=False,
+        )
+
+
+def executed_errors(report: Any, task: Any, run: Any) -> Any:
+    """The run's object errors with the simulation's tolerances (the defaults when the
+    simulator reports none)."""
+    from relotamp.run_record import object_errors
+
+    pos = report.position_tol if math.isfinite(report.position_tol) else 0.03
+    head = report.heading_tol if math.isfinite(report.heading_tol) else 0.1
+    return object_errors(run, task, pos, head)
+
+
+def print_report(report: Any, label: str, run: Any = None, executed: Any = None) -> None:
+    out.print(report_table(report, f"{label}: {report.message}", executed))
     for s in report.slips:
         out.print(
             f"slip: {s.object} left the bumper in action {s.action} at t = {s.time:.2f} s "
@@ -166,6 +220,8 @@ def print_report(report: Any, label: str) -> None:
         + ("" if report.tracking_finished else "; the car did NOT finish the plan"),
         highlight=False,
     )
+    if run is not None:
+        print_executed(report, run, executed)
 
 
 @reports_errors
@@ -185,11 +241,18 @@ def simulate(
     option: list[str] = typer.Option(
         [], "--option", help="simulator or controller option COMPONENT.NAME=VALUE, e.g. drake-sim.floor_friction=0.3"
     ),
+    run_file: Path | None = typer.Option(
+        None,
+        "--run",
+        metavar="RUN.jsonl",
+        help="an executed run (`execute --record`) to report beside the simulation (and ghost in --html)",
+    ),
     force: bool = typer.Option(False, "--force", help="overwrite an existing --html file"),
 ) -> None:
     """Simulate a plan in physics: exit 0 when every object ends within tolerance of its
     goal, 1 otherwise, 2 for bad input (unreadable files, a plan the verifier rejects, an
-    unknown controller)."""
+    unknown controller, a --run record of another task or plan).  The exit code is the
+    simulation's; an executed run is reported beside it."""
     if html is not None:
         if html.is_dir():
             raise InputError(f"{html} is a directory; give a file name such as out/sim.html")
@@ -197,15 +260,28 @@ def simulate(
             raise InputError(f"{html} exists; pass --force to overwrite it")
     sim, options = make_simulator(simulator, controller, dt, tolerance, option)
     the_task, the_plan = load_checked(task, plan)
-    report = run_one(sim, the_task, the_plan, the_task.name or str(plan), html=html, force=force)
+    run = None
+    if run_file is not None:  # checked before the (long) simulation
+        from relotamp.run_record import load_checked_run
+
+        run = load_checked_run(run_file, the_task, the_plan)
+    report = run_one(sim, the_task, the_plan, the_task.name or str(plan), html=html, force=force, run=run)
+    executed = executed_errors(report, the_task, run) if run is not None else None
     if as_json:
         from relotamp.cli.conventions import emit_json
-        from relotamp.json_outputs import simulate_doc
+        from relotamp.json_outputs import executed_doc, simulate_doc
 
-        doc = simulate_doc(report, task=task, plan=str(plan), simulator=simulator, options=options)
+        doc = simulate_doc(
+            report,
+            task=task,
+            plan=str(plan),
+            simulator=simulator,
+            options=options,
+            executed=executed_doc(run, executed) if run is not None else None,
+        )
         emit_json(doc)
     else:
-        print_report(report, the_task.name or str(plan))
+        print_report(report, the_task.name or str(plan), run, executed)
         if html is not None:
             err.print(f"wrote {html}", highlight=False)
     if not report.success:

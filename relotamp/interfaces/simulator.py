@@ -132,7 +132,8 @@ class Simulator(ABC):
 
     A simulator whose `supports_html` is True also accepts the keywords
     `progress(t_sim, t_plan)` (a callback about once per simulated second), `html` (a
-    path for a page replaying the run) and `overwrite` in `simulate`.
+    path for a page replaying the run) and `overwrite` in `simulate`, and `run` (a
+    `relotamp.run_record.ExecutedRun` drawn in that page beside the plan's ghost).
     """
 
     supports_html: bool = False
