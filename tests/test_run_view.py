@@ -165,6 +165,24 @@ def test_view_html_shows_the_executed_run_beside_the_plan(executed):
     assert dist < 0.03  # the executed block ended at its goal, and the page shows it there
 
 
+def test_the_live_view_shows_the_run_too(executed):
+    """`relotamp view --run` without --html serves the same scene: the live Meshcat holds
+    the executed path and summary text, and the viewer's manifest the run."""
+    import urllib.request
+
+    from relotamp_meshcat_viewer.viewer import MeshcatViewer
+
+    task, plan, _, record, report = executed
+    viewer = MeshcatViewer(graph=False)
+    url = viewer.show(task, plan, run=load_run(record))
+    with urllib.request.urlopen(url, timeout=10) as response:
+        assert response.status == 200
+    live = viewer._live
+    assert live.HasPath("/relotamp/run/path") and live.HasPath("/relotamp/run/summary")
+    assert viewer.last_manifest["run"]["outcome"] == "completed"
+    assert viewer.last_manifest["animation"]["clock"] == "timed plan"
+
+
 def test_view_run_errors_are_input_errors(executed, tmp_path):
     task, plan, d, record, _ = executed
     base = ["view", d / "task.yaml", d / "plan.json", "--html", tmp_path / "x.html", "--run"]

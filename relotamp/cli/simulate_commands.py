@@ -164,38 +164,6 @@ def report_table(report: Any, title: str, executed: Any = None) -> Table:
     return table
 
 
-def _pose(p: Any) -> str:
-    return f"({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f})"
-
-
-def print_executed(report: Any, run: Any, executed: Any) -> None:
-    """The executed run's lines under the table: how it ended, where the car ended
-    against the simulated car, and whether the record observed objects."""
-    out.print(f"executed run {run.path}: {run.summary()}", markup=False, highlight=False)
-    sim_car = report.extra.get("car_final_pose")
-    car = f"the executed car ended at {_pose(run.final_car)}"
-    if sim_car is not None and len(sim_car) == 3:
-        gap = math.hypot(run.final_car[0] - sim_car[0], run.final_car[1] - sim_car[1])
-        car += f", the simulated one at {_pose(sim_car)} ({_mm(gap)} mm apart)"
-    out.print(car, markup=False, highlight=False)
-    if not executed.final_poses:
-        out.print(
-            "the record has no object poses (execute with --object-feedback to record them)",
-            markup=False,
-            highlight=False,
-        )
-
-
-def executed_errors(report: Any, task: Any, run: Any) -> Any:
-    """The run's object errors with the simulation's tolerances (the defaults when the
-    simulator reports none)."""
-    from relotamp.run_record import object_errors
-
-    pos = report.position_tol if math.isfinite(report.position_tol) else 0.03
-    head = report.heading_tol if math.isfinite(report.heading_tol) else 0.1
-    return object_errors(run, task, pos, head)
-
-
 def print_report(report: Any, label: str, run: Any = None, executed: Any = None) -> None:
     out.print(report_table(report, f"{label}: {report.message}", executed))
     for s in report.slips:
@@ -221,6 +189,8 @@ def print_report(report: Any, label: str, run: Any = None, executed: Any = None)
         highlight=False,
     )
     if run is not None:
+        from relotamp.cli.simulate_run import print_executed
+
         print_executed(report, run, executed)
 
 
@@ -266,7 +236,11 @@ def simulate(
 
         run = load_checked_run(run_file, the_task, the_plan)
     report = run_one(sim, the_task, the_plan, the_task.name or str(plan), html=html, force=force, run=run)
-    executed = executed_errors(report, the_task, run) if run is not None else None
+    executed = None
+    if run is not None:
+        from relotamp.cli.simulate_run import executed_errors
+
+        executed = executed_errors(report, the_task, run)
     if as_json:
         from relotamp.cli.conventions import emit_json
         from relotamp.json_outputs import executed_doc, simulate_doc
