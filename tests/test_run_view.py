@@ -156,9 +156,15 @@ def test_view_html_shows_the_executed_run_beside_the_plan(executed):
     assert np.allclose(car[0]["value"][:2], run.car[0, 1:3], atol=1e-3)
     assert np.allclose(car[-1]["value"][:2], run.final_car[:2], atol=1e-3)
     assert manifest["animation"]["frames"] == max(len(planned), len(car))
-    # halfway through, the executed car is near where the plan's robot is then (same clock)
-    f = len(planned) // 2
-    assert np.hypot(*(np.array(car[f]["value"][:2]) - planned[f]["value"][:2])) < 0.3
+    # one clock: frame f is the record's pose f / fps after the motion's start, and the
+    # plan's robot is then where the timed plan has it
+    traj = time_plan(plan, task.robot)
+    for f in (len(planned) // 4, len(planned) // 2, 3 * len(planned) // 4):
+        t = f / fps
+        at = [np.interp(run.t0 + t, run.car[:, 0], run.car[:, k]) for k in (1, 2)]
+        assert np.allclose(car[f]["value"][:2], at, atol=1e-4)
+        assert np.allclose(planned[f]["value"][:2], traj.sample_at(t).pose[:2], atol=0.01)
+        assert np.hypot(*(np.array(car[f]["value"][:2]) - planned[f]["value"][:2])) < 1.0  # the car follows it
     block = tracks[("/relotamp/run/objects/a", ".position")]
     assert np.allclose(block[-1]["value"][:2], report.object_poses["a"][:2], atol=1e-3)
     dist, _ = goal_error(task, "a", report.object_poses["a"])

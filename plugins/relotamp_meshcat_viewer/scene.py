@@ -282,7 +282,7 @@ def _draw_executed(meshcat, scene: Scene) -> dict[str, object]:
     run = scene.executed
     colour = PALETTE["executed"]
     base = f"{ROOT}/run"
-    strip = ribbon(run.xy, 0.5 * PATH_WIDTH, Z_RUN)
+    strip = ribbon(run.xy, 0.6 * PATH_WIDTH, Z_RUN)
     if strip is not None:
         meshcat.SetTriangleMesh(f"{base}/path", *strip, rgba(colour))
     robot = f"{base}/robot"

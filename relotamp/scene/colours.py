@@ -36,7 +36,7 @@ PALETTE: dict[str, str] = {
     "fixed_edge": "#3b2b1d",
     "map_occupied": "#4d4d4d",
     # an executed run (`--run`): magenta, a colour no plan path or PT-graph edge uses
-    "executed": "#c2189b",
+    "executed": "#d4009e",
 }
 
 #: robot path colour by action kind
