@@ -248,9 +248,13 @@ def test_stop_after_the_link_drops(one, mode):
     task, plan, _ = one
     report, record = _run(task, plan, faults=[Timed(3.0, DropLink(mode), True)], ros=2)
     assert report.outcome == "stopped" and report.reason in ("link-lost", "stale-pose"), report
+    # the link is gone once the last command is through: a busy simulator may handle a
+    # command sent before the fault after it (silent: the mux's timeout runs from there)
     t_fault = _fault_time(record, DropLink)
-    stop = record.stop_time(t_fault)
-    assert stop is not None and stop - t_fault <= 0.2 + 2 * STEP
+    t_lost = max(t_fault, max(c[0] for c in record.commands))
+    assert t_lost - t_fault < 0.1  # only commands already on their way got through
+    stop = record.stop_time(t_lost)
+    assert stop is not None and stop - t_lost <= 0.2 + 2 * STEP
 
 
 def test_stop_after_the_pose_goes_stale(one):

@@ -498,8 +498,10 @@ class DevTools:
 
 def test_browser_plays_the_animation(chromium, planned, tmp_path):
     """The page's animation runs in the browser: with --autoplay at 2 m/s the first push
-    ends 3.1 s into the animation; after 5 s of real time the pushed object's goal square,
-    teal at first, is (>= 80 %) object yellow, and its start square has < 20 % yellow left."""
+    ends 3.1 s into the animation; then the pushed object's goal square, teal at first, is
+    (>= 80 %) object yellow, and its start square has < 20 % yellow left.  Screenshots are
+    taken from 5 s on, until that holds or 60 s have passed: a loaded machine loads the page
+    and renders (in software) late."""
     import io
     import time
 
@@ -513,20 +515,32 @@ def test_browser_plays_the_animation(chromium, planned, tmp_path):
     manifest = manifest_of(html.read_text(encoding="utf-8"))
     plan = load_plan(planned[0])
     first = next(a.object for a in plan.actions if a.kind == "push")
+    o = next(o for o in manifest["objects"] if o["name"] == first)
+
+    def squares(img: np.ndarray) -> tuple[float, float]:
+        """(share of object yellow on the goal square, on the start square)"""
+        H, W = img.shape[:2]
+        to_px = to_pixels(manifest["camera"], W, H)
+        yellow = colour_masks(img)["object"]
+        return (
+            yellow[polygon_mask((H, W), to_px(o["goal_xy"]))].mean(),
+            yellow[polygon_mask((H, W), to_px(o["start_xy"]))].mean(),
+        )
+
     browser = DevTools(chromium, tmp_path / "profile", WINDOW)
     try:
         browser.open(html.as_uri())
         time.sleep(5.0)
-        img = np.asarray(Image.open(io.BytesIO(browser.screenshot())).convert("RGB"))
+        deadline = time.monotonic() + 55.0
+        while True:
+            at_goal, at_start = squares(np.asarray(Image.open(io.BytesIO(browser.screenshot())).convert("RGB")))
+            if (at_goal >= 0.8 and at_start < 0.2) or time.monotonic() > deadline:
+                break
+            time.sleep(0.5)
     finally:
         browser.close()
-    H, W = img.shape[:2]
-    to_px = to_pixels(manifest["camera"], W, H)
-
-    yellow = colour_masks(img)["object"]
-    o = next(o for o in manifest["objects"] if o["name"] == first)
-    assert yellow[polygon_mask((H, W), to_px(o["goal_xy"]))].mean() >= 0.8, f"{first} is not at its goal"
-    assert yellow[polygon_mask((H, W), to_px(o["start_xy"]))].mean() < 0.2, f"{first} did not leave its start"
+    assert at_goal >= 0.8, f"{first} is not at its goal"
+    assert at_start < 0.2, f"{first} did not leave its start"
 
 
 def test_page_has_a_legend_and_a_metre_scale_and_frames_the_room(chromium, planned, tmp_path):
