@@ -25,6 +25,10 @@ VERSIONS = {
     "relopush-boss-v4": ({"forward_check": True, "backjump": True, "backjump_past_learned": False}, {}),
     "relopush-boss-v5": ({"forward_check": True, "backjump": True}, {}),
     "relopush-boss-v6": ({"forward_check": True, "backjump": True, "prerelocation_screens": True}, {}),
+    "relopush-boss-v7": (
+        {"forward_check": True, "backjump": True, "prerelocation_screens": True},
+        {"virtual_seeds": ["s-cs-virtual", "s-cs-clipped-virtual"], "max_seed_violation": 0.5},
+    ),
 }
 #: before a rewrite of the prerelocation program's evaluation: the same algorithm, other rounding
 NOT_BIT_EXACT = {"relopush-bo-v1", "relopush-bo-v2", "relopush-boss-v1", "relopush-boss-v2"}
@@ -47,7 +51,7 @@ def test_every_version_is_registered_with_the_options_that_make_it(method_id):
 
 
 def test_the_latest_versions_are_the_presets_under_their_names():
-    for name, latest in (("relopush-bo", "relopush-bo-v5"), ("relopush-boss", "relopush-boss-v6")):
+    for name, latest in (("relopush-bo", "relopush-bo-v5"), ("relopush-boss", "relopush-boss-v7")):
         assert REGISTRY.create("method", name) == REGISTRY.create("method", latest)
     ids = {n for n in REGISTRY.names("method") if n.startswith("relopush-bo")}
     assert ids >= set(VERSIONS)

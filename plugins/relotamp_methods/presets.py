@@ -30,6 +30,8 @@ def _optimised(**dfs_options) -> dict:
 
 
 OPTIMISED = _optimised(prerelocation_screens=True)
+#: the BOSS seeds relopush-boss-v7 optimises (docs/methods.md, "Seeds worth a descent")
+BOSS_SEEDS = {"virtual_seeds": ["s-cs-virtual", "s-cs-clipped-virtual"], "max_seed_violation": 0.5}
 
 PRESETS = [
     MethodPreset(
@@ -65,13 +67,16 @@ PRESETS = [
         description="ReloPush-BO: depth-first search, prerelocation optimised with Drake from the object's start pose",
     ),
     # version 3: drake-boss also seeds a departure face whose BOSS constructions need a
-    # negative straight ("virtual" seeds, docs/methods.md); it finds prerelocations v2 did not
+    # negative straight ("virtual" seeds, docs/methods.md); it finds prerelocations v2 did not.
+    # Version 7 drops the sc-s virtual seed and skips seeds above 0.5 m of violation: they
+    # cost an eighth of the optimiser's time for a verified optimum in at most 3 of 445
+    # successful calls (docs/methods.md, "Seeds worth a descent")
     MethodPreset(
         name="relopush-boss",
-        version=6,
+        version=7,
         sequencer="dfs",
         optimizer="drake-boss",
-        **OPTIMISED,
+        **{**OPTIMISED, "options": {**OPTIMISED["options"], "drake-boss": BOSS_SEEDS}},
         description="ReloPush-BOSS: depth-first search, prerelocation optimised with Drake from the two BOSS seeds",
     ),
 ]
@@ -164,5 +169,11 @@ OLDER_PRESETS = [
         5,
         "no prerelocation screens: the same plans as v6, more optimiser calls",
         _optimised()["options"]["dfs"],
+    ),
+    _older(
+        "relopush-boss",
+        6,
+        "every kind of virtual seed, seeds skipped above 0.7 m of violation",
+        OPTIMISED["options"]["dfs"],
     ),
 ]
