@@ -30,8 +30,8 @@ from relotamp.cli.main import app
 from relotamp.interfaces.controller import Controller, Tracker
 from relotamp.mushrsim.faults import DropLink, Nudge, PoseOffset, StalePose, Timed, parse_fault
 from relotamp.mushrsim.runner import SimProcess
-from relotamp.mushrsim.sim import SimConfig
-from relotamp.mushrsim.world import MUX_TIMEOUT
+from relotamp.mushrsim.sim import MushrSim, SimConfig
+from relotamp.mushrsim.world import MUX_TIMEOUT, KinematicWorld
 from relotamp.plan.io import save_plan
 from relotamp.plan.model import Action, PathSegment, Piece, Plan, PlanMeta, compute_metrics, task_hash
 from relotamp.plan.tracking import create_controller
@@ -241,6 +241,57 @@ def test_plan_executed_with_drake_physics(straight):
     assert report.completed, report.message
     dist, head = goal_error(task, "a", record.final["a"])
     assert dist < 0.03 and head < 0.1, (dist, head)
+
+
+class _SlowWorld(KinematicWorld):
+    """A world whose steps take 80 ms of wall time each, with the interpreter lock released
+    (as drake's integrator does): the simulator must read commands meanwhile."""
+
+    fixed_step = True
+    step_in_thread = True
+
+    def step(self, dt: float) -> None:
+        time.sleep(0.08)
+        super().step(dt)
+
+
+def test_commands_are_read_while_a_slow_physics_step_runs(straight):
+    """Commands sent every 20 ms arrive every 20 ms although each physics step takes 80 ms
+    of wall time: on the simulator's event loop the steps left the socket unread and the
+    commands were read, and timed, in bursts (docs/execution.md, the drake figures)."""
+    task, _ = straight
+    sent: list[float] = []
+
+    def sender(url: str) -> None:  # its own thread and loop, like a separate process
+        async def main() -> None:
+            topics = SimConfig().topics()
+            async with RosbridgeClient(url) as c:
+                await c.advertise(topics.command, topics.command_type)
+                for i in range(40):
+                    sent.append(time.monotonic())
+                    await c.publish(topics.command, messages.drive_stamped(0.0, 0.0, 0.02 * i, 1))
+                    await asyncio.sleep(0.02)
+
+        asyncio.run(main())
+
+    async def main() -> list[tuple]:
+        sim = MushrSim(task, SimConfig(step=0.1, speedup=1.0), world=_SlowWorld.from_task(task))
+        url = await sim.start()
+        running = asyncio.create_task(sim.run())
+        await asyncio.to_thread(sender, url)
+        await asyncio.sleep(0.2)
+        sim.stop()
+        await running
+        return sim.record.commands
+
+    commands = asyncio.run(main())
+    assert len(commands) == 40
+    arrived = np.diff([c[0] for c in commands])
+    period = np.diff(sent)
+    # the arrivals keep the sender's spacing: without the thread, 3 of 4 came within
+    # milliseconds of each other and every 4th after an 80 ms step
+    assert np.median(arrived) > 0.6 * np.median(period), (np.median(arrived), np.median(period))
+    assert np.percentile(arrived, 90) < 0.06, np.percentile(arrived, 90)
 
 
 @pytest.mark.parametrize("mode", ["close", "silent"])

@@ -55,6 +55,7 @@ class DrakeWorld:
     """The plant, stepped by `step(dt)` with the mux's output as the car's command."""
 
     fixed_step = True  # MushrSim steps it by whole `SimConfig.step`s (a multiple of the plant's)
+    step_in_thread = True  # MushrSim steps it in a worker thread: the link is read meanwhile
 
     def __init__(
         self,

@@ -6,7 +6,9 @@ machine makes steps coarser, never the clock slower, and a client that scales it
 clock by the same factor stays in step with the stamps.  Poses (car and blocks,
 `geometry_msgs/PoseStamped`, stamped in simulated seconds, frame `frame_id`) go out at
 `rate` Hz of simulated time; commands on the mux's navigation input are applied from the
-step after they arrive, and the mux stops the car 0.2 s after the last one.
+step after they arrive, and the mux stops the car 0.2 s after the last one.  A world with
+`step_in_thread` (drake) is stepped in a worker thread, so that commands are read, and
+their arrival timed, while a slow physics step runs.
 
 Everything the car did is kept for tests and reports: `history` (per step: time, the
 speed the mux passes to the car, the car's speed and pose) and `commands` (per message:
@@ -158,10 +160,22 @@ class MushrSim:
                 if duration is not None:
                     target = min(target, duration)
                 fixed = getattr(self.world, "fixed_step", False)  # drake: whole steps only
+                threaded = getattr(self.world, "step_in_thread", False)
                 while self.world.t < target - (cfg.step if fixed else 0.0) - 1e-12:
                     await self._due_faults()
                     dt = cfg.step if fixed else min(cfg.step, target - self.world.t)
-                    self.world.step(dt)
+                    if threaded:
+                        # A physics step takes milliseconds to a few tenths of a second of
+                        # wall time; run on this loop it would leave the socket unread that
+                        # long, and the commands sent meanwhile would be read in a burst
+                        # after it, stamped with bunched arrival times (the executor's even
+                        # stream recorded as uneven, and the mux's timeout judged late).
+                        # In a worker thread (drake releases the interpreter lock while it
+                        # integrates) the loop reads each command when it comes; it is
+                        # applied from the next step, as documented.
+                        await asyncio.to_thread(self.world.step, dt)
+                    else:
+                        self.world.step(dt)
                     self._log()
                     if fixed:
                         await asyncio.sleep(0)  # a slow physics step must not starve the link
