@@ -17,6 +17,15 @@ if os.environ.get("CI"):
 REPO = Path(__file__).resolve().parents[1]
 EXAMPLES = REPO / "examples"
 DATA = Path(__file__).resolve().parent / "data"
+#: a one-block task that relopush-b plans in a second (the MuSHR and run-record tests)
+ONE_BLOCK = """
+version: 1
+name: one-block
+robot: {start: [0.6, 1.0, 0]}
+objects: [{name: a, pose: [1.5, 1.0, 0]}]
+goals: [{name: a, pose: [2.3, 1.3, 0]}]
+planner: {method: relopush-b, budget: 30}
+"""
 ROOT = Path(__file__).resolve().parents[1]
 SHARED_REFERENCE = REPO.parent / "shared" / "reference"
 

@@ -21,7 +21,7 @@ from pathlib import Path
 import jsonschema
 import numpy as np
 import pytest
-from conftest import REPO
+from conftest import ONE_BLOCK, REPO
 from relotamp_mushr.executor import MushrExecutor
 from relotamp_mushr.record import read_record
 from typer.testing import CliRunner
@@ -53,14 +53,7 @@ STEP = SimConfig().step
 # car's margin against a busy scheduler.  The runs keep the car's real-time margin.
 POSE_TIMEOUT = 0.2 * SPEEDUP
 
-ONE = """
-version: 1
-name: one-block
-robot: {start: [0.6, 1.0, 0]}
-objects: [{name: a, pose: [1.5, 1.0, 0]}]
-goals: [{name: a, pose: [2.3, 1.3, 0]}]
-planner: {method: relopush-b, budget: 30}
-"""
+ONE = ONE_BLOCK
 
 TWO = """
 version: 1
@@ -186,9 +179,12 @@ def test_plan_executed_to_the_end(one):
     dist, head = goal_error(task, "a", record.final["a"])
     assert dist < 0.03 and head < 0.1
     stamps = np.array([c[0] for c in record.commands])
-    # the stream never let the mux time out (simulated time; the p99 jitter figure of
-    # docs/execution.md is measured at real time by scripts/mushr_e2e.py)
-    assert np.diff(stamps).max() < MUX_TIMEOUT
+    # the stream never left a real car's mux without a command for its 0.2 s timeout of
+    # wall time (here SPEEDUP times that in simulated time, as POSE_TIMEOUT); the typical
+    # interval is the command period, and the p99 jitter figure of docs/execution.md is
+    # measured at real time by scripts/mushr_e2e.py
+    gaps = np.diff(stamps)
+    assert gaps.max() < MUX_TIMEOUT * SPEEDUP and np.median(gaps) < 0.05 * SPEEDUP
     assert report.cross_track_max < 0.05
 
 

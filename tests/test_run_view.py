@@ -11,7 +11,7 @@ import jsonschema
 import numpy as np
 import pytest
 from cli_helpers import run_cli
-from conftest import REPO
+from conftest import ONE_BLOCK, REPO
 from relotamp_mushr.executor import MushrExecutor
 from test_viewer import decode_page, manifest_of
 
@@ -27,14 +27,7 @@ from relotamp.scene import PALETTE
 from relotamp.task.loader import load_task
 
 SPEEDUP = 2.0
-ONE = """
-version: 1
-name: one-block
-robot: {start: [0.6, 1.0, 0]}
-objects: [{name: a, pose: [1.5, 1.0, 0]}]
-goals: [{name: a, pose: [2.3, 1.3, 0]}]
-planner: {method: relopush-b, budget: 30}
-"""
+ONE = ONE_BLOCK
 OTHER = ONE.replace("name: one-block", "name: other").replace("[2.3, 1.3, 0]", "[2.3, 1.6, 0]")
 
 
