@@ -133,24 +133,37 @@ def solve_prerelocation(
     return Candidate(j, k, l_face, result.cost, prerelocation=result)
 
 
-def carried_over(ctx: PlanningContext, state: WorldState, cand: Candidate) -> Candidate | None:
-    """A prerelocation candidate found in an earlier state, checked exactly again in `state`
-    and rebuilt there: P1 from where the object is now (clearing may have moved it), both
-    pushes free, the start and departure faces approachable; None when any check fails."""
+def _pushes_in(ctx: PlanningContext, state: WorldState, cand: Candidate):
+    """P1 and P2 of a prerelocation candidate found in an earlier state, swept again in
+    `state` (P1 from where the object is now, which clearing may have changed), when both
+    are free and the departure face approachable; else None."""
     pre, j, k, g = cand.prerelocation, cand.obj, cand.start_face, cand.goal_face
-    if not reachable_start_faces(ctx, state, j)[k]:
-        return None
     at = ctx.pushing_poses(j, np.asarray(pre.o_pre, dtype=float))
     b = pre.departure_face
     p1 = arrival_pushes(ctx, state, j, at[k][None], np.array([k]))
     p2 = departure_pushes(ctx, state, j, at[b][None], np.array([b]), np.array([g]))
-    if not (p1.free()[0] and p2.free()[0] and np.isfinite(p1.length[0] + p2.length[0])):
+    if not (p1.free()[0] and p2.free()[0]):
         return None
     if not departures_approachable(ctx, state, j, at[b][None])[0]:
         return None
+    return p1, p2
+
+
+def carried_over(ctx: PlanningContext, state: WorldState, cand: Candidate) -> Candidate | None:
+    """A prerelocation candidate found in an earlier state, checked exactly again in `state`
+    and rebuilt there: P1 from where the object is now (clearing may have moved it), both
+    pushes free, the start and departure faces approachable; None when any check fails."""
+    if not reachable_start_faces(ctx, state, cand.obj)[cand.start_face]:
+        return None
+    pushes = _pushes_in(ctx, state, cand)
+    if pushes is None:
+        return None
+    p1, p2 = pushes
     cost = float(p1.length[0] + p2.length[0])
+    if not np.isfinite(cost):
+        return None
     rebuilt = dataclasses.replace(
-        pre,
+        cand.prerelocation,
         p1=(int(p1.word[0]), p1.segments[0]),
         p2=(int(p2.word[0]), p2.segments[0]),
         cost=cost,
@@ -166,14 +179,7 @@ def still_free(ctx: PlanningContext, state: WorldState, cand: Candidate) -> bool
     approachable)?  The forward check's test before witnesses were carried over
     (`carried_over` also tests the start face and finite lengths, and rebuilds the
     candidate); kept for `objects_with_candidates(carry=False)`, which older presets use."""
-    pre, j, k, g = cand.prerelocation, cand.obj, cand.start_face, cand.goal_face
-    at = ctx.pushing_poses(j, np.asarray(pre.o_pre, dtype=float))
-    b = pre.departure_face
-    p1 = arrival_pushes(ctx, state, j, at[k][None], np.array([k]))
-    p2 = departure_pushes(ctx, state, j, at[b][None], np.array([b]), np.array([g]))
-    if not (p1.free()[0] and p2.free()[0]):
-        return False
-    return bool(departures_approachable(ctx, state, j, at[b][None])[0])
+    return _pushes_in(ctx, state, cand) is not None
 
 
 def reachable_start_faces(ctx: PlanningContext, state: WorldState, j: int) -> np.ndarray:
