@@ -12,7 +12,6 @@ motion started, so `t - t0` is on the same base as the timed plan (`time_plan`).
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 from dataclasses import dataclass, field
@@ -22,20 +21,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from relotamp.errors import InputError
+from relotamp.plan.model import Plan, plan_hash, task_hash
 
 if TYPE_CHECKING:
-    from relotamp.plan.model import Plan
     from relotamp.task.model import Task
 
 _POSE_FIELDS = ("t", "x", "y", "theta")
-
-
-def plan_hash(plan: Plan) -> str:
-    """sha256 of what the car is asked to drive (robot start and actions), so that a record
-    can name its plan without the plan's meta (timings, search figures) counting."""
-    data = plan.model_dump(mode="json", include={"robot_start", "actions"})
-    text = json.dumps(data, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def read_lines(path: Path) -> list[dict[str, Any]]:
@@ -169,8 +160,6 @@ def load_run(path: Path) -> ExecutedRun:
 def check_run(run: ExecutedRun, task: Task, plan: Plan | None) -> None:
     """InputError when the record is of another task or plan: its meta's hashes (records
     written since they were added), else its task name and number of actions."""
-    from relotamp.plan.model import task_hash
-
     meta, where = run.meta, run.path
     if meta.get("task_hash") is not None:
         if meta["task_hash"] != task_hash(task):

@@ -19,10 +19,11 @@ from relotamp.errors import InputError
 from relotamp.mushrsim.runner import SimProcess
 from relotamp.mushrsim.sim import SimConfig
 from relotamp.plan.io import load_plan, save_plan
+from relotamp.plan.model import plan_hash
 from relotamp.plan.timing import time_plan
 from relotamp.planner.planner import plan_task
 from relotamp.replan import goal_error
-from relotamp.run_record import check_run, load_run, plan_hash
+from relotamp.run_record import check_run, load_run
 from relotamp.scene import PALETTE
 from relotamp.task.loader import load_task
 

@@ -25,10 +25,9 @@ import numpy as np
 
 from relotamp.interfaces.controller import CarState, Controller, DriveCommand
 from relotamp.interfaces.executor import ExecutionReport
-from relotamp.plan.model import Plan, task_hash
+from relotamp.plan.model import Plan, plan_hash, task_hash
 from relotamp.rosbridge import messages
 from relotamp.rosbridge.client import LinkError, RosbridgeClient
-from relotamp.run_record import plan_hash
 from relotamp.task.model import Task
 from relotamp_mushr.config import ExecConfig
 from relotamp_mushr.feed import Clock, PoseTrack

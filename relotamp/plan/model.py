@@ -204,9 +204,6 @@ def task_hash(task) -> str:
     track a plan but do not change it, so plans made before those fields existed still
     match their task.  The room's newer fields (boundary, map, obstacles) count only when
     given."""
-    import hashlib
-    import json
-
     from relotamp.task.model import Robot
 
     exclude = {"name": True, "planner": True, "robot": set(Robot.DRIVING_FIELDS)}
@@ -222,8 +219,21 @@ def task_hash(task) -> str:
         ws["map"] = task.workspace.occupancy.digest
     if not data.get("obstacles"):
         data.pop("obstacles", None)
-    canonical = json.dumps(data, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(canonical.encode()).hexdigest()
+    return canonical_digest(data)
+
+
+def plan_hash(plan: Plan) -> str:
+    """Stable hash of what the car is asked to drive (robot start and actions), so that a
+    run's record can name its plan without the plan's meta (timings, search figures)."""
+    return canonical_digest(plan.model_dump(mode="json", include={"robot_start", "actions"}))
+
+
+def canonical_digest(data) -> str:
+    """sha256 of JSON data with sorted keys and no spaces: the same data, the same digest."""
+    import hashlib
+    import json
+
+    return hashlib.sha256(json.dumps(data, sort_keys=True, separators=(",", ":")).encode("utf-8")).hexdigest()
 
 
 def second_push(plan: Plan, index: int) -> int | None:
