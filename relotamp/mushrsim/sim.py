@@ -177,7 +177,7 @@ class MushrSim:
                     else:
                         self.world.step(dt)
                     self._log()
-                    if fixed:
+                    if fixed and not threaded:
                         await asyncio.sleep(0)  # a slow physics step must not starve the link
                     if self.world.t >= next_pub - 1e-9:
                         self._publish()
