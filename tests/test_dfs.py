@@ -23,10 +23,15 @@ class _Queue(list):
         self.placeable = set(placeable)
         self.asked: list[set[int] | None] = []
         self.carried: list[bool] = []
+        self.stops: list[list[int] | None] = []
 
-    def objects_with_candidates(self, witnesses=None, solve_only=None, carry=True):
+    def objects_with_candidates(self, witnesses=None, solve_only=None, carry=True, stop_at_loss=None):
         self.asked.append(None if solve_only is None else set(solve_only))
         self.carried.append(carry)
+        self.stops.append(None if stop_at_loss is None else list(stop_at_loss))
+        lost = [o for o in stop_at_loss or () if o not in self.placeable]
+        if lost:  # as the real check: stopped at the first loss, the objects after it unknown
+            return {o: None for o in self.placeable if o < lost[0]}
         return dict.fromkeys(self.placeable)
 
 
@@ -106,6 +111,37 @@ def test_forward_check_still_searches_the_deferred_candidates(monkeypatch):
 
     out, _, seq = _toy_dfs(monkeypatch, 2, cands, forward_check=True)
     assert out.success and out.actions == ["place 0", "place 1"] and seq["deferred"] == 1
+
+
+def test_a_deferred_child_has_its_check_finished_before_it_is_searched(monkeypatch):
+    """The check of a child stops at the first protected object it finds lost; the child
+    is deferred, and searched only after its check has been run to the end (so the objects
+    it protects further down are the same as with one uninterrupted check)."""
+    queues: dict[frozenset, _Queue] = {}
+
+    def cands(done):
+        queues[frozenset(done)] = _seals_off(done)
+        return queues[frozenset(done)]
+
+    out, _, seq = _toy_dfs(monkeypatch, 3, cands, forward_check=True)
+    assert out.success and seq["deferred"] == 2
+    # after 0 at the root, 2 is lost: the check stopped there, it was never searched
+    assert queues[frozenset({0})].stops == [[1, 2]]
+    # the children searched ran their check once, to the end (a check that found no loss)
+    for done in ({1}, {1, 2}):
+        q = queues[frozenset(done)]
+        assert len(q.stops) == 1 and q.stops[0] is not None
+
+    def never_placeable(done):
+        q = _Queue([Candidate(i, 0, 0, 1.0 + i) for i in range(2) if i not in done], [] if done else [0, 1])
+        queues[frozenset(done)] = q
+        return q
+
+    queues.clear()
+    out, _, seq = _toy_dfs(monkeypatch, 2, never_placeable, forward_check=True)
+    assert out.success and seq["deferred"] == 2
+    # both children deferred; the first one searched had its check finished first
+    assert queues[frozenset({0})].stops == [[1], None]
 
 
 def test_carry_witnesses_off_keeps_the_witnesses_out_of_the_child_queues(monkeypatch):

@@ -309,6 +309,34 @@ def test_sampled_poses_follow_the_pushes(room):
         assert gap.max() < 1e-3
 
 
+def test_straight_spacing_makes_an_object_in_the_middle_of_a_straight_a_constraint(room):
+    """Sampled at its end only, a push's straight crosses an obstacle unseen; with
+    `straight_spacing` the clearance rows see it (and the optimiser takes the option)."""
+    _, ctx = room
+    rng = np.random.default_rng(11)
+    base = _program(ctx, 0, 3, 3, obstacles=())
+    spaced = dataclasses.replace(base, straight_spacing=0.2)
+    for _ in range(500):
+        z = rng.uniform([0.4, 0.6, -np.pi], [1.6, 3.4, np.pi])
+        words = base.best_words(z)
+        seg1 = base.segments(z, words)[1][0]
+        if seg1[1] > 1.0:
+            break
+    else:
+        pytest.fail("no o_pre with a P1 straight over 1 m")
+    layout = spaced.layout(z, words)
+    assert layout.counts1[1] >= 5 and base.layout(z, words).counts1[1] == 1
+    P, _, _ = spaced.sample_poses(z, words, None, layout)
+    middle = P[layout.counts1[0] + layout.counts1[1] // 2 - 1]  # the robot halfway along P1's straight
+    obstacle = (np.array([middle[:2]]), np.array([0.05]))
+    assert not base.with_obstacles(*obstacle).obstacles_hit(z).any()
+    assert spaced.with_obstacles(*obstacle).obstacles_hit(z).all()
+    assert DrakePrerelocation(straight_spacing=0.4).straight_spacing == 0.4
+    for bad in (0, -1, True, "0.4", 100):
+        with pytest.raises(ValueError, match="straight_spacing"):
+            DrakePrerelocation(straight_spacing=bad)
+
+
 def test_boss_seeds_are_the_papers_constructions(room):
     _, ctx = room
     X_OR = ctx.pushing_poses(0, np.zeros(3))

@@ -77,11 +77,13 @@ class _Ctx:
     """Enough of a planning context for the memo: the objects' shapes and discs."""
 
     bounding_discs = PlanningContext.bounding_discs
+    moved_objects = PlanningContext.moved_objects
 
     def __init__(self, n):
         from relotamp.geometry import ConvexPolygon
 
         self.polygons = [ConvexPolygon.square(0.15)] * n
+        self.symmetry_periods = np.array([p.symmetry_period for p in self.polygons])
         self.names = [f"o{i}" for i in range(n)]
 
 
@@ -98,6 +100,8 @@ def test_failure_memo_is_kept_while_objects_move_far_away_and_dropped_when_one_c
     assert memo.lookup(ctx, state.with_object(3, np.array([1.3, 0.8, 0.0])), problem) is None
     # object 1 (inside the disc) turns in place: it could too
     assert memo.lookup(ctx, state.with_object(1, np.array([1.0, 1.3, 0.5])), problem) is None
+    # ... but not a quarter turn of the square, or a rounding error away: the same floor
+    assert memo.lookup(ctx, state.with_object(1, state.poses[1] + [1e-11, 0, np.pi / 2]), problem) is not None
     # a rejected candidate stays rejected while one of its blockers stays where it was
     blocked = FailureMemo()
     blocked.store(state, problem, FailureReach(np.zeros((0, 3)), blocker_sets=((1, 2),)), "blocked")

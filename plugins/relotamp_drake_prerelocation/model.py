@@ -36,6 +36,7 @@ evaluation is compiled (`kernel`); this module holds the program's data, words a
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -67,14 +68,17 @@ def offset_pose(z: np.ndarray, X_OR: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return out, J
 
 
-def sample_counts(seg: np.ndarray) -> tuple[int, int, int]:
+def sample_counts(seg: np.ndarray, straight_spacing: float = math.inf) -> tuple[int, int, int]:
     """Samples per segment for segment lengths `seg` (3,): arcs every ARC_SPACING m, the
-    straight at its end."""
+    straight every `straight_spacing` m (inf: at its end only, which is all the room rows
+    need, the room being convex; the clearance rows also need its middle, where an obstacle
+    the pushes cross is otherwise invisible to the program)."""
 
-    def arc(length: float) -> int:
-        return int(min(MAX_ARC_SAMPLES, max(1, np.ceil(abs(length) / ARC_SPACING))))
+    def spaced(length: float, spacing: float) -> int:
+        return int(min(MAX_ARC_SAMPLES, max(1, np.ceil(abs(length) / spacing))))
 
-    return arc(seg[0]), 1, arc(seg[2])
+    straight = 1 if math.isinf(straight_spacing) else spaced(seg[1], straight_spacing)
+    return spaced(seg[0], ARC_SPACING), straight, spaced(seg[2], ARC_SPACING)
 
 
 @dataclass(frozen=True)
@@ -144,6 +148,8 @@ class PrerelocationProgram:
     min_push: float = 0.0
     #: False: the word rows only (the cost's own program, paper eq. 1-3)
     constrained: bool = True
+    #: samples of a push's straight segment, one per this many metres (`sample_counts`)
+    straight_spacing: float = math.inf
     #: memos of what depends only on the words, layout and z (not on the obstacles or
     #: `constrained`), shared by the programs made with `unconstrained` / `with_obstacles`
     _indices: dict = field(default_factory=dict, repr=False)
@@ -193,7 +199,7 @@ class PrerelocationProgram:
 
     def layout(self, z: np.ndarray, words: tuple[int, int], branch=None) -> Layout:
         _, (seg1, *_), (seg2, *_) = self.segments(z, words, branch)
-        return Layout(sample_counts(seg1), sample_counts(seg2))
+        return Layout(sample_counts(seg1, self.straight_spacing), sample_counts(seg2, self.straight_spacing))
 
     # --- constraints -------------------------------------------------------------------
     def bounds(self, words: tuple[int, int], layout: Layout | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -184,7 +184,11 @@ class DrakePrerelocation(PrerelocationOptimizer):
     needs a negative straight still seeds its face (`seeds`, kind "...-virtual"); true for
     every virtual kind, or a list of the kinds to keep (`VIRTUAL_KINDS`).
     `straight_tolerance` (m, BOSS only): a construction's straight this little below zero is
-    rounding and counts as zero (0 reproduces the seeds of relopush-boss-v1)."""
+    rounding and counts as zero (0 reproduces the seeds of relopush-boss-v1).
+    `straight_spacing` (m, or None): the clearance constraints also sample each push's
+    straight every this many metres; None samples it at its end only (the paper's program
+    and relopush-boss-v7 and older), which leaves an object in the middle of a long straight
+    to the exact check, so that such an optimum is rejected rather than moved clear."""
 
     def __init__(
         self,
@@ -199,6 +203,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
         memo_size: int = 20000,
         virtual_seeds: bool | list[str] = True,
         straight_tolerance: float = STRAIGHT_TOL,
+        straight_spacing: float | None = None,
     ):
         if seeding not in SEEDINGS:
             raise ValueError(f"seeding must be one of {', '.join(map(repr, SEEDINGS))}, got {seeding!r}")
@@ -227,6 +232,13 @@ class DrakePrerelocation(PrerelocationOptimizer):
             or not 0 <= straight_tolerance < 1e-3
         ):
             raise ValueError(f"straight_tolerance must be a number in [0, 0.001) (m), got {straight_tolerance!r}")
+        if straight_spacing is not None and (
+            isinstance(straight_spacing, bool)
+            or not isinstance(straight_spacing, int | float)
+            or not 0.01 <= straight_spacing <= 10
+        ):
+            raise ValueError(f"straight_spacing must be null or a number in [0.01, 10] (m), got {straight_spacing!r}")
+        self.straight_spacing = None if straight_spacing is None else float(straight_spacing)
         self.virtual_seeds, self.virtual_kinds = _virtual_option(virtual_seeds)
         self.straight_tolerance = float(straight_tolerance)
         self.seeding = seeding
@@ -571,6 +583,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
             np.zeros((0, 2)),
             np.zeros(0),
             min_push=ctx.resolution,
+            straight_spacing=np.inf if self.straight_spacing is None else self.straight_spacing,
         )
         seeds = (
             boss_seeds(

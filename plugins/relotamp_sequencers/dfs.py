@@ -167,16 +167,21 @@ class _DepthFirstRun:
             if self.backjump:
                 self._learn(ctx, state)
             return None
-        deferred: list[tuple[int, Step, CandidateQueue | None, dict | None]] = []
+        # (object, step, child's candidates, its placeable objects, whether those are still
+        # to be finished: the forward check stops at the first protected object lost)
+        deferred: list[tuple[int, Step, CandidateQueue | None, dict | None, bool]] = []
         for cand in self._in_learned_order(cands, state):
             if ctx.expired():
                 return None
             found = self._realise_and_descend(ctx, state, cand, placeable, deferred)
             if found is not None or self._jump_to is not None:
                 return found
-        for obj, step, child, still in deferred:  # grows while it runs: retried backjump targets
+        for obj, step, child, still, unfinished in deferred:  # grows while it runs: retried backjump targets
             if ctx.expired():
                 return None
+            if unfinished:
+                with ctx.stats.phase("forward_check"):
+                    still = self._placeable_in(child, placeable)
             found = self._descend(ctx, obj, step, child, still, deferred)
             if found is not None or self._jump_to is not None:
                 return found
@@ -190,15 +195,25 @@ class _DepthFirstRun:
             return None
         child = still = None
         if self.forward_check and step.state.unarranged:
+            protected = set(placeable) & set(step.state.unarranged)
             with ctx.stats.phase("forward_check"):
                 child = candidates(ctx, step.state, PTGraph(ctx, step.state))
-                only = None if self.recheck_unplaceable else set(placeable)
-                still = child.objects_with_candidates(placeable, only, carry=self.carry_witnesses)
-            if (set(placeable) & set(step.state.unarranged)) - set(still):
+                still = self._placeable_in(child, placeable, stop_at_loss=sorted(protected))
+            if protected - set(still):
                 self.deferred += 1
-                deferred.append((cand.obj, step, child, still))
+                deferred.append((cand.obj, step, child, still, True))
                 return None
         return self._descend(ctx, cand.obj, step, child, still, deferred)
+
+    def _placeable_in(self, child: CandidateQueue, placeable: dict, stop_at_loss: list[int] | None = None) -> dict:
+        """The forward check of a child: a candidate per object that has one there
+        (`CandidateQueue.objects_with_candidates`, with the parent's as witnesses).  With
+        `stop_at_loss` it stops at the first of those objects found without one, which
+        defers the child; called again on a deferred child before it is searched, it
+        finishes the check as if it had not stopped (why: most deferred children are never
+        searched, and the rest of their check is most of its optimiser calls)."""
+        only = None if self.recheck_unplaceable else set(placeable)
+        return child.objects_with_candidates(placeable, only, carry=self.carry_witnesses, stop_at_loss=stop_at_loss)
 
     def _descend(self, ctx, obj: int, step: Step, child, still, deferred):
         """Search on from a realised step; a backjump aimed at this depth is caught here,
@@ -212,7 +227,7 @@ class _DepthFirstRun:
         ctx.stats.backtracks += 1
         if self._jump_to == depth:
             self._jump_to = None
-            deferred.append((obj, step, child, still))
+            deferred.append((obj, step, child, still, False))
         return None
 
     def _in_learned_order(self, cands: CandidateQueue, state: WorldState):

@@ -25,16 +25,18 @@ def wrap_angle(a: ArrayLike) -> FloatArray:
     return np.where(r <= -np.pi, r + TWO_PI, r)
 
 
-def angle_distance(a: ArrayLike, b: ArrayLike, symmetry_period: float = TWO_PI) -> FloatArray:
-    """Smallest |a - b| modulo `symmetry_period`, in [0, period/2].
+def angle_distance(a: ArrayLike, b: ArrayLike, symmetry_period: ArrayLike = TWO_PI) -> FloatArray:
+    """Smallest |a - b| modulo `symmetry_period` (a number, or one per element), in
+    [0, period/2].
 
     With `symmetry_period = polygon.symmetry_period` this is the heading error to the nearest
     symmetric orientation of the object (a square goal is met in 4 headings).
     """
-    if not symmetry_period > 0:
+    period = np.asarray(symmetry_period, dtype=float)
+    if not np.all(period > 0):
         raise ValueError(f"symmetry_period must be positive, got {symmetry_period}")
-    d = np.mod(np.asarray(a, dtype=float) - np.asarray(b, dtype=float), symmetry_period)
-    return np.minimum(d, symmetry_period - d)
+    d = np.mod(np.asarray(a, dtype=float) - np.asarray(b, dtype=float), period)
+    return np.minimum(d, period - d)
 
 
 def unit_vector(theta: ArrayLike) -> FloatArray:

@@ -261,6 +261,7 @@ class CandidateQueue:
         witnesses: dict[int, Candidate] | None = None,
         solve_only: set[int] | None = None,
         carry: bool = True,
+        stop_at_loss: list[int] | None = None,
     ) -> dict[int, Candidate]:
         """A candidate for each object that has one: a route, else a prerelocation.
 
@@ -275,7 +276,12 @@ class CandidateQueue:
         `carry=False` (the forward check before relopush-bo-v3 / relopush-boss-v4): a
         witness counts when its pushes and departure face still pass (`still_free`, the
         check as it was then) and is passed on as it was found, but it does not join the
-        queue: this state's candidates are its routes and its own solved problems only."""
+        queue: this state's candidates are its routes and its own solved problems only.
+        `stop_at_loss` (the objects whose loss defers a candidate): they are checked first,
+        in that order, and the check stops at the first of them left without a candidate;
+        the objects not reached are then missing from the answer.  Calling again finishes
+        the check with the same answer as one uninterrupted call (what was solved stays
+        solved in the queue)."""
         sh = self._shared
         ctx, state, heap = sh["ctx"], sh["state"], sh["heap"]
         have: dict[int, Candidate] = {}
@@ -289,7 +295,10 @@ class CandidateQueue:
                 continue
             pending.setdefault(obj, []).append(entry)
         done: set[int] = set()  # ids of the pending entries solved here
-        for obj in sorted(pending):
+        first = {o: i for i, o in enumerate(stop_at_loss or ())}
+        if any(o not in have and o not in pending for o in first):
+            return have  # lost already: no route and nothing to solve
+        for obj in sorted(pending, key=lambda o: (first.get(o, len(first)), o)):
             w = (witnesses or {}).get(obj)
             if w is not None and w.prerelocation is not None and not carry:
                 if still_free(ctx, state, w):
@@ -314,6 +323,8 @@ class CandidateQueue:
                     heap.append((*_key(cand.cost, 0), cand.obj, cand.start_face, cand.goal_face, cand))
                     have[obj] = cand
                     break
+            if obj in first and obj not in have:
+                break  # a protected object is lost: the caller defers, the rest can wait
         if done:
             heap[:] = [e for e in heap if id(e) not in done]
             heapq.heapify(heap)

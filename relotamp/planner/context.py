@@ -38,6 +38,10 @@ from relotamp.task.model import Task
 if TYPE_CHECKING:
     from relotamp.interfaces.context import PrerelocationScreening
 
+#: poses of an object this close (m, rad) cover the same floor for the caches
+#: (`PlanningContext.moved_objects`); `WorldState.key` rounds to the same 1e-9
+SAME_PLACE = 1e-9
+
 T = TypeVar("T")
 
 #: sample spacing of the final checks; equal to the verifier's so both see the same poses
@@ -205,6 +209,8 @@ class PlanningContext:
         # an object that starts at its goal is arranged from the start (it stays an obstacle)
         done = tuple(self.at_goal(i, self.start_state.poses[i]) for i in range(len(self.names)))
         self.start_state = WorldState(self.start_state.poses, self.start_state.robot, done)
+        #: (m,) each object's rotational symmetry: turned by it, an object covers the same floor
+        self.symmetry_periods = np.array([p.symmetry_period for p in self.polygons], dtype=float)
         kmax = max(len(p.vertices) for p in self.polygons)
         self._kmax = kmax
         self._vertex_memo: dict[bytes, np.ndarray] = {}
@@ -266,6 +272,17 @@ class PlanningContext:
             centres.append(poses[i, :2] + rot @ np.asarray(c))
             radii.append(r)
         return np.array(centres, dtype=float).reshape(-1, 2), np.array(radii, dtype=float)
+
+    def moved_objects(self, before: np.ndarray, after: np.ndarray) -> np.ndarray:
+        """Indices of the objects whose footprint differs between poses `before` and `after`
+        (m, 3) by more than `SAME_PLACE` (m, rad), turns by a multiple of an object's
+        symmetry period not counted.  Why: a block pushed to its goal along another route or
+        from another face ends a rounding error (~1e-11 m) or a quarter turn away from where
+        the first push left it and covers the same floor, so the caches of answers that
+        depend on the floor others cover (the PT-graph's pushes, the failure memo) hold."""
+        shift = np.abs(before[:, :2] - after[:, :2]).max(axis=1)
+        turn = angle_distance(before[:, 2], after[:, 2], self.symmetry_periods)
+        return np.nonzero((shift > SAME_PLACE) | (turn > SAME_PLACE))[0]
 
     def fixed_discs(self) -> tuple[np.ndarray, np.ndarray]:
         """Discs covering the fixed pieces where they border free space (see the protocol)."""

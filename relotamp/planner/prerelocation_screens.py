@@ -93,7 +93,7 @@ class FailureMemo:
         for failure in self._entries.get(self.key(state, problem), ()):
             if failure.cap < cap:
                 continue
-            moved = np.nonzero(np.abs(failure.poses - state.poses).max(axis=1) > 1e-12)[0]
+            moved = ctx.moved_objects(failure.poses, state.poses)
             if moved.size == 0:
                 return failure
             discs = failure.reach.discs

@@ -207,7 +207,7 @@ def _refresh(ctx, cache: PushCache, slots: np.ndarray, X_start, carried, faces, 
         row = cache.rows[s]
         if row[5] is state.poses:
             continue
-        moved = np.nonzero(np.abs(row[5] - state.poses).max(axis=1) > 1e-12)[0]
+        moved = ctx.moved_objects(row[5], state.poses)
         row[5] = state.poses
         if moved.size == 0 or not row[3] or not np.isfinite(row[0]):
             continue
