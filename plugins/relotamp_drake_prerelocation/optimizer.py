@@ -659,23 +659,27 @@ class DrakePrerelocation(PrerelocationOptimizer):
         Z = np.array([c[0] for c in cands], dtype=float)
         Z[:, 2] = np.pi - np.mod(np.pi - Z[:, 2], 2 * np.pi)
         faces = np.array([c[1] for c in cands])
-        at = ctx.pushing_poses(j, Z)  # (C, K, 3)
-        rows = np.arange(len(Z))
-        depart = at[rows, faces]
-        p1 = arrival_pushes(ctx, state, j, at[:, k], np.full(len(Z), k))
-        p2 = departure_pushes(ctx, state, j, depart, faces, np.full(len(Z), g))
-        ok = p1.free() & p2.free() & (p1.length > 1e-9)
-        swept = p1.inside & p2.inside & (p1.length > 1e-9)
-        hits = p1.blocked | p2.blocked
+        # a seed that was not descended from is its own optimum: sweep each pose once
+        unique: dict[tuple[bytes, int], int] = {}  # (pose, face) -> its row in the sweeps
+        inv = np.array([unique.setdefault((Z[i].tobytes(), int(faces[i])), len(unique)) for i in range(len(Z))])
+        u = np.unique(inv, return_index=True)[1]  # the first candidate of each row
+        at = ctx.pushing_poses(j, Z[u])  # (U, K, 3)
+        depart_u = at[np.arange(len(u)), faces[u]]
+        p1 = arrival_pushes(ctx, state, j, at[:, k], np.full(len(u), k))
+        p2 = departure_pushes(ctx, state, j, depart_u, faces[u], np.full(len(u), g))
+        ok_u = p1.free() & p2.free() & (p1.length > 1e-9)
+        approached = ok_u[inv]
+        if ok_u.any():
+            ok_u[ok_u] &= departures_approachable(ctx, state, j, depart_u[ok_u])
+        ok, cost = ok_u[inv], (p1.length + p2.length)[inv]
+        swept = (p1.inside & p2.inside & (p1.length > 1e-9))[inv]
+        hits = (p1.blocked | p2.blocked)[inv]
         blockers = [tuple(np.nonzero(hits[i])[0].tolist()) for i in np.nonzero(swept & hits.any(axis=1))[0]]
-        approached = ok.copy()
-        if ok.any():
-            ok[ok] &= departures_approachable(ctx, state, j, depart[ok])
         for i, (_, _, run) in enumerate(cands):
             if run >= 0:
                 runs[run]["verified"] = bool(ok[i])
-                runs[run]["verified_cost"] = _num(p1.length[i] + p2.length[i]) if ok[i] else None
-        order = sorted(np.nonzero(ok)[0].tolist(), key=lambda i: (round(float(p1.length[i] + p2.length[i]), 9), i))
+                runs[run]["verified_cost"] = _num(cost[i]) if ok[i] else None
+        order = sorted(np.nonzero(ok)[0].tolist(), key=lambda i: (round(float(cost[i]), 9), i))
         out: list[PrerelocationResult] = []
         for i in order:
             if any(
@@ -685,14 +689,15 @@ class DrakePrerelocation(PrerelocationOptimizer):
                 for r in out
             ):
                 continue
+            n = inv[i]
             out.append(
                 PrerelocationResult(
                     True,
                     o_pre=Z[i],
                     departure_face=int(faces[i]),
-                    p1=(int(p1.word[i]), p1.segments[i]),
-                    p2=(int(p2.word[i]), p2.segments[i]),
-                    cost=float(p1.length[i] + p2.length[i]),
+                    p1=(int(p1.word[n]), p1.segments[n]),
+                    p2=(int(p2.word[n]), p2.segments[n]),
+                    cost=float(cost[i]),
                 )
             )
         return out, blockers, approached
