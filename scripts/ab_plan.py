@@ -1,20 +1,32 @@
 """A/B of planner methods and options: plan instances one after another, one JSON line each,
 and compare two such files (docs/benchmarks.md, "relopush-boss-v7: fewer seeds").
 
-usage: .venv/bin/python scripts/ab_plan.py [--method ID] [--option NAME.KEY=VALUE ...] -o OUT.jsonl SOURCE...
+usage: .venv/bin/python scripts/ab_plan.py [--method ID] [--option NAME.KEY=VALUE ...] [--plans-dir DIR]
+                                          [--clearance] -o OUT.jsonl SOURCE...
        .venv/bin/python scripts/ab_plan.py --compare A.jsonl B.jsonl
 
 `relotamp bench` runs presets only; this runs any options, with a 60 s CPU budget per plan
 (`--budget`).  Run the two sides at the same time (two processes) so that the machine's
 load inflates their CPU times alike.  OUT is appended to, so a cut run can go on.
+
+Each line also holds the CPU of the transit and transit-refinement phases, how many
+transits the refinement replaced, and a digest of the plan's pushes (kind, object, face,
+path), so the comparison tells plans with the same pushes from plans with the same
+pushing length.  `--clearance` adds the planned clearance of every transit (the smallest
+distance of the car's planned footprint to any object outside the 5 cm next to a push of
+it, as `relotamp simulate` measures it; computed after the planning CPU is taken);
+`--plans-dir` writes each plan there.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
+import math
 import time
 from collections import defaultdict
+from pathlib import Path
 
 import numpy as np
 
@@ -23,20 +35,60 @@ from relotamp.planner.planner import plan_task
 from relotamp.task.loader import load_task
 
 
-def run(sources: list[str], out: str, method: str, options: dict, budget: float) -> None:
+def push_digest(plan) -> str:
+    """A digest of the plan's pushes: equal for plans whose pushes are the same."""
+    pushes = [a.model_dump(mode="json") for a in plan.actions if a.kind != "transit"]
+    return hashlib.sha256(json.dumps(pushes, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def transit_clearances(task, plan) -> list[float]:
+    """Per transit action, the planned clearance (m) to the nearest object (`simulate`'s)."""
+    from relotamp_drake_sim.run import planned_clearance
+
+    from relotamp.plan.timing import time_plan
+
+    traj = time_plan(plan, task.robot)
+    out = []
+    for ai, action in enumerate(plan.actions):
+        if action.kind == "transit":
+            c = [planned_clearance(task, plan, traj, ai, o.name) for o in task.objects]
+            c = [v for v in c if math.isfinite(v)]
+            out.append(min(c) if c else math.nan)
+    return out
+
+
+def run(
+    sources: list[str], out: str, method: str, options: dict, budget: float, plans_dir=None, clearance=False
+) -> None:
     with open(out, "a") as f:
         for source in sources:
             t0 = time.process_time()
-            result = plan_task(load_task(source), method=method, budget=budget, budget_clock="cpu", options=options)
+            task = load_task(source)
+            result = plan_task(task, method=method, budget=budget, budget_clock="cpu", options=options)
+            cpu = time.process_time() - t0
             stats = result.context.stats
+            phases = stats.phases
             line = {
                 "ref": source,
                 "ok": bool(result.success),
-                "cpu": time.process_time() - t0,
+                "cpu": cpu,
+                "plan_cpu": result.plan.meta.cpu_time if result.plan is not None else None,
                 "push": result.plan.metrics.pushing_length if result.success else None,
+                "path": result.plan.metrics.path_length if result.success else None,
                 "calls": stats.optimizer_calls,
                 "nodes": stats.dfs_nodes,
+                "transit_cpu": phases["transit"].cpu_time if "transit" in phases else 0.0,
+                "refine_cpu": phases["transit_refinement"].cpu_time if "transit_refinement" in phases else 0.0,
+                "refined": stats.transits_refined,
+                "pushes": push_digest(result.plan) if result.success else None,
             }
+            if result.success and clearance:
+                line["clearances"] = transit_clearances(task, result.plan)
+            if result.success and plans_dir:
+                from relotamp.plan.io import save_plan
+
+                name = source.replace("scenario:", "").replace("#", "_").replace("/", "_")
+                save_plan(result.plan, Path(plans_dir) / f"{name}.json")
             f.write(json.dumps(line) + "\n")
             f.flush()
             print(source, "ok" if line["ok"] else "FAIL", f"{line['cpu']:.1f} s CPU", flush=True)
@@ -60,13 +112,49 @@ def compare(path_a: str, path_b: str) -> None:
     for family, refs in sorted(families.items()):
         both = [r for r in refs if a[r]["ok"] and b[r]["ok"]]
         ratio = sum(b[r]["cpu"] for r in both) / max(1e-9, sum(a[r]["cpu"] for r in both))
-        same = sum(abs(a[r]["push"] - b[r]["push"]) < 1e-6 for r in both)
+        same = sum(
+            a[r]["pushes"] == b[r]["pushes"]
+            if "pushes" in a[r] and "pushes" in b[r]
+            else abs(a[r]["push"] - b[r]["push"]) < 1e-6
+            for r in both
+        )
         push = [np.mean([side[r]["push"] for r in both]) if both else float("nan") for side in (a, b)]
         print(
             f"| {family} ({len(refs)}) | {sum(a[r]['ok'] for r in refs)} / {sum(b[r]['ok'] for r in refs)} | "
             f"{np.median([a[r]['cpu'] for r in refs]):.1f} / {np.median([b[r]['cpu'] for r in refs]):.1f} | "
             f"{ratio:.3f} | {same} of {len(both)} | {push[0]:.2f} / {push[1]:.2f} |"
         )
+    both = [r for r in a.keys() & b.keys() if a[r]["ok"] and b[r]["ok"]]
+    if both and all("transit_cpu" in side[r] for side in (a, b) for r in both):
+        print()
+        print("| over the instances both solve | A | B | ratio of sums, B / A |")
+        print("|---|---|---|---|")
+        for key, label in (
+            ("plan_cpu", "planning CPU (the plan's cpu_time), sum / median (s)"),
+            ("transit_cpu", "transit phase CPU, sum / median (s)"),
+            ("refine_cpu", "transit refinement CPU, sum / median (s)"),
+            ("path", "path length, sum / median (m)"),
+        ):
+            va, vb = ([side[r][key] for r in both] for side in (a, b))
+            ratio = sum(vb) / sum(va) if sum(va) > 0 else float("nan")
+            print(
+                f"| {label} | {sum(va):.2f} / {np.median(va):.2f} | {sum(vb):.2f} / {np.median(vb):.2f} | {ratio:.3f} |"
+            )
+        refined = [sum(side[r]["refined"] for r in both) for side in (a, b)]
+        print(f"| transits refined | {refined[0]} | {refined[1]} | |")
+        if all("clearances" in side[r] for side in (a, b) for r in both):
+            for label, fn in (
+                ("smallest transit clearance per plan, median (mm)", lambda cs: np.median([np.nanmin(c) for c in cs])),
+                ("plans with a transit within 10 mm of an object", lambda cs: sum(np.nanmin(c) < 0.01 for c in cs)),
+                ("transits within 10 mm of an object", lambda cs: sum(int(np.sum(np.array(c) < 0.01)) for c in cs)),
+                (
+                    "transits within 20 mm of an object",
+                    lambda cs: sum(int(np.sum(np.array(c) < 0.02 - 1e-4)) for c in cs),
+                ),
+            ):
+                va, vb = (fn([side[r]["clearances"] for r in both]) for side in (a, b))
+                cell = (lambda v: f"{1000 * v:.1f}") if "mm)" in label else (lambda v: f"{int(v)}")
+                print(f"| {label} | {cell(va)} | {cell(vb)} | |")
 
 
 def main() -> None:
@@ -75,13 +163,18 @@ def main() -> None:
     ap.add_argument("--option", action="append", default=[], help="NAME.KEY=VALUE, as relotamp plan --option")
     ap.add_argument("--budget", type=float, default=60.0, help="CPU seconds per plan")
     ap.add_argument("-o", "--out")
+    ap.add_argument("--plans-dir", help="write each plan there (NAME_N.json)")
+    ap.add_argument("--clearance", action="store_true", help="record every transit's planned clearance")
     ap.add_argument("--compare", nargs=2, metavar=("A", "B"))
     ap.add_argument("sources", nargs="*", help="task files or scenario:NAME#I")
     args = ap.parse_args()
     if args.compare:
         compare(*args.compare)
     elif args.out and args.sources:
-        run(args.sources, args.out, args.method, parse_options(args.option) or None, args.budget)
+        if args.plans_dir:
+            Path(args.plans_dir).mkdir(parents=True, exist_ok=True)
+        opts = parse_options(args.option) or None
+        run(args.sources, args.out, args.method, opts, args.budget, args.plans_dir, args.clearance)
     else:
         ap.error("give -o OUT and sources, or --compare A B")
 

@@ -252,6 +252,12 @@ class HybridAStar(TransitPlanner):
         searched with the footprint inflated by it (outside small zones around the start
         and the goal, which sit at objects' faces; `clearance.py`), and only when that
         finds nothing with the exact check, so no transit is lost.  0 is the plain search.
+    refine_clearance : float >= 0, default 0.0
+        Clearance (m) that `refine` gives the transits of a found plan: a transit that
+        comes closer than this to an object (outside the same end zones) is searched
+        again with the clearance check of `preferred_clearance`, in the same world state,
+        and replaced when that finds a path; otherwise it is kept.  The search itself
+        keeps its exact transits.  0 keeps every transit.
 
     Measured with the defaults (one core, a numpy separating-axis `collision_free` taking
     ~40 % of the time): 4 x 5.2 m room with 13 random 0.15 m squares, 600 random queries:
@@ -279,6 +285,7 @@ class HybridAStar(TransitPlanner):
         min_step: float | None = None,
         shortcut: bool = True,
         preferred_clearance: float = 0.0,
+        refine_clearance: float = 0.0,
     ):
         self.heading_bins = _check_number("heading_bins", heading_bins, low=8, integer=True)
         if step is not None:
@@ -319,6 +326,7 @@ class HybridAStar(TransitPlanner):
             raise TypeError(f"shortcut must be a bool, got {shortcut!r}")
         self.shortcut = shortcut
         self.preferred_clearance = float(_check_number("preferred_clearance", preferred_clearance, low=0.0))
+        self.refine_clearance = float(_check_number("refine_clearance", refine_clearance, low=0.0))
 
     def __repr__(self) -> str:
         opts = ", ".join(
@@ -328,6 +336,7 @@ class HybridAStar(TransitPlanner):
                 "direction_change_penalty", "steer_penalty", "heuristic_weight",
                 "max_expansions", "analytic_expansion_every", "motion_check_spacing",
                 "validation_spacing", "grid_clearance", "shortcut", "preferred_clearance",
+                "refine_clearance",
             )
         )  # fmt: skip
         return f"HybridAStar({opts})"
@@ -346,6 +355,29 @@ class HybridAStar(TransitPlanner):
         search = _Search(self, query, deadline)
         success, pieces, status, reason = search.run()
         return self._result(success, pieces, status, reason, expansions + search.expansions, t0)
+
+    @property
+    def refines(self) -> bool:
+        return self.refine_clearance > 0
+
+    def refine(
+        self, query: TransitQuery, pieces: tuple[PathPiece, ...], deadline: float | None = None
+    ) -> TransitResult | None:
+        """A path that keeps `refine_clearance` from the objects for a transit of the final
+        plan whose `pieces` come closer (outside the end zones, `clearance.py`), or None:
+        the option is off, `pieces` already keep it, the clearance search finds nothing
+        (within `max_expansions`) or `deadline` passes."""
+        wide = clearance_query(query, self.refine_clearance) if self.refine_clearance > 0 else None
+        if wide is None or (deadline is not None and clock.time_left(deadline) < 0):
+            return None
+        t0 = time.monotonic()
+        search = _Search(self, wide, deadline)
+        if search._validate(pieces):  # the clearance check at validation_spacing: already clear
+            return None
+        success, found, status, reason = search.run()
+        if not success:
+            return None
+        return self._result(success, found, status, reason, search.expansions, t0)
 
     @staticmethod
     def _result(success: bool, pieces, status: TransitStatus, reason: str, expansions: int, t0: float) -> TransitResult:

@@ -213,6 +213,8 @@ def summary_table(p, result) -> Table:
         ("transit queries (failed)", f"{s.transit_queries} ({s.transit_failures})"),
         ("optimiser calls", str(s.optimizer_calls)),
     ]
+    if "transit_refinement" in s.phases:
+        rows.append(("transits refined / offered", f"{s.transits_refined} / {s.phases['transit_refinement'].calls}"))
     if s.prerelocations_screened or s.prerelocation_memo_hits:
         rows.append(
             (
@@ -234,6 +236,7 @@ PHASE_LABELS = {
     "optimizer": "optimiser",
     "realize": "realise (exact checks)",
     "transit": "transit",
+    "transit_refinement": "transit refinement",
     "clearing": "obstacle clearing",
     "verification": "verification",
 }

@@ -91,3 +91,26 @@ class TransitPlanner(ABC):
     @abstractmethod
     def plan(self, query: TransitQuery, deadline: float | None = None) -> TransitResult:
         """Plan from `query.start` to `query.goal`."""
+
+    def refine(
+        self, query: TransitQuery, pieces: tuple[PathPiece, ...], deadline: float | None = None
+    ) -> TransitResult | None:
+        """Offer a better path for a transit of the final plan, or None to keep `pieces`.
+
+        Called after the search has found a plan, once per transit of it, with the query
+        the search answered (the same start, goal and world state) and the path the plan
+        holds for it (`pieces`, from `query.start` to `query.goal`).  A transit between
+        two fixed poses in a fixed world state changes nothing else in the plan, so a
+        planner may search it again by another criterion (the built-in Hybrid A*: a
+        clearance from the objects, option `refine_clearance`).  A successful result
+        replaces the transit; it must obey the contract of `plan` (exact end, passes
+        `query.collision_free`), and the planner checks it exactly again and keeps
+        `pieces` when it does not.  Past `deadline` (a `time.monotonic()` value) return
+        None.  The default keeps every transit."""
+        return None
+
+    @property
+    def refines(self) -> bool:
+        """Whether `refine` may replace a transit; when False the planner does not call it
+        (and its phase does not appear).  True when a subclass overrides `refine`."""
+        return type(self).refine is not TransitPlanner.refine

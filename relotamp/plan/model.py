@@ -107,6 +107,7 @@ PHASES = (
     "optimizer",
     "realize",
     "transit",
+    "transit_refinement",
     "clearing",
     "verification",
 )
@@ -127,6 +128,7 @@ class SearchStats(_Model):
     backjumps: int = 0  # DFS jumps back past several levels to a culprit (dfs.backjump)
     transit_queries: int = 0
     transit_failures: int = 0
+    transits_refined: int = 0  # transits of the found plan replaced by `TransitPlanner.refine`
     optimizer_calls: int = 0
     prerelocations_screened: int = 0  # problems skipped: goal pushing pose blocked (dfs.prerelocation_screens)
     prerelocation_memo_hits: int = 0  # problems answered by a remembered failure (dfs.prerelocation_screens)

@@ -229,15 +229,18 @@ def plan_task(
     others = ctx.component_entries.values()  # what the sequencer calls may be what failed
     with guard.component_call(built["sequencer"][1], "sequencer", "run()", others=others):
         outcome = built["sequencer"][0].run(ctx)
+    actions = outcome.actions
+    if outcome.success:  # within the budget: part of the planning time
+        from relotamp.planner.refinement import refine_transits
+
+        actions = refine_transits(ctx, actions)
     wall, cpu = time.monotonic() - wall0, time.process_time() - cpu0
     if not outcome.success:
         return PlanResult(False, None, outcome, None, preset, ctx)
     components = {
         slot: ComponentInfo(name=entry.name, version=entry.version) for slot, (_, entry) in built.items() if entry
     }
-    plan = assemble_plan(
-        ctx, outcome.actions, preset.id, wall, cpu, components, dict(preset.options), optimizer_records
-    )
+    plan = assemble_plan(ctx, actions, preset.id, wall, cpu, components, dict(preset.options), optimizer_records)
     report = None
     if verify:
         from relotamp.plan.verifier import verify_plan
