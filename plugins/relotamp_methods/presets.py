@@ -32,6 +32,9 @@ def _optimised(**dfs_options) -> dict:
 OPTIMISED = _optimised(prerelocation_screens=True)
 #: the BOSS seeds relopush-boss-v7 optimises (docs/methods.md, "Seeds worth a descent")
 BOSS_SEEDS = {"virtual_seeds": ["s-cs-virtual", "s-cs-clipped-virtual"], "max_seed_violation": 0.5}
+#: relopush-boss-v8 refines the found plan's transits to 2 cm from the objects where it can
+#: (docs/benchmarks.md, "Transit refinement"): transits that graze a block fail in physics
+REFINED_TRANSITS = {**COMMON["options"]["hybrid-astar"], "refine_clearance": 0.02}
 
 PRESETS = [
     MethodPreset(
@@ -70,13 +73,18 @@ PRESETS = [
     # negative straight ("virtual" seeds, docs/methods.md); it finds prerelocations v2 did not.
     # Version 7 drops the sc-s virtual seed and skips seeds above 0.5 m of violation: they
     # cost an eighth of the optimiser's time for a verified optimum in at most 3 of 445
-    # successful calls (docs/methods.md, "Seeds worth a descent")
+    # successful calls (docs/methods.md, "Seeds worth a descent").  Version 8 refines the
+    # transits of the found plan to keep 2 cm from the objects where they can (the search
+    # and the pushes are v7's)
     MethodPreset(
         name="relopush-boss",
-        version=7,
+        version=8,
         sequencer="dfs",
         optimizer="drake-boss",
-        **{**OPTIMISED, "options": {**OPTIMISED["options"], "drake-boss": BOSS_SEEDS}},
+        **{
+            **OPTIMISED,
+            "options": {**OPTIMISED["options"], "drake-boss": BOSS_SEEDS, "hybrid-astar": REFINED_TRANSITS},
+        },
         description="ReloPush-BOSS: depth-first search, prerelocation optimised with Drake from the two BOSS seeds",
     ),
 ]
@@ -175,5 +183,12 @@ OLDER_PRESETS = [
         6,
         "every kind of virtual seed, seeds skipped above 0.7 m of violation",
         OPTIMISED["options"]["dfs"],
+    ),
+    _older(
+        "relopush-boss",
+        7,
+        "the transits as the search planned them, no refinement: the same pushes as v8",
+        OPTIMISED["options"]["dfs"],
+        BOSS_SEEDS,
     ),
 ]
