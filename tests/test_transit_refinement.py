@@ -178,6 +178,24 @@ def test_bad_refine_clearance_is_a_clear_error(value, error):
         HybridAStar(refine_clearance=value)
 
 
+@pytest.mark.parametrize(("value", "error"), [(0, ValueError), (1.5, TypeError), (True, TypeError)])
+def test_bad_refine_expansions_is_a_clear_error(value, error):
+    with pytest.raises(error, match="refine_expansions"):
+        HybridAStar(refine_expansions=value)
+
+
+def test_the_refinement_search_keeps_to_its_expansion_budget(graze):
+    """A clearance search that needs more than `refine_expansions` gives up: the transit is kept."""
+    plain = _plan(graze, 0.0).plan
+    ctx = build_context(graze, options={"hybrid-astar": {"refine_clearance": C}})
+    (ai, start, goal, state), *_ = transit_worlds(ctx, list(plain.actions))
+    query = ctx.transit_query(start, goal, state)
+    pieces = tuple(PathPiece(p.curvature, p.gear, p.length) for p in plain.actions[ai].segments[0].pieces)
+    found = HybridAStar(refine_clearance=C).refine(query, pieces)
+    assert found is not None and found.expansions > 1
+    assert HybridAStar(refine_clearance=C, refine_expansions=1).refine(query, pieces) is None
+
+
 @pytest.mark.parametrize("value", [-0.01, "wide"])
 def test_bad_refine_clearance_in_a_method_names_the_option(graze, value):
     with pytest.raises(InputError, match="refine_clearance") as info:

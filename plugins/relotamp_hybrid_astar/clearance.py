@@ -2,8 +2,11 @@
 
 A plan that passes an object with a few millimetres to spare is exact, but a car that
 tracks a few millimetres off its path grazes and turns the object (docs/benchmarks.md,
-"Physics validation").  `HybridAStar(preferred_clearance=c)` therefore searches first with
-this stricter check and falls back to the exact one when that finds nothing.
+"Physics validation").  `HybridAStar(preferred_clearance=c)` therefore searches every query
+first with this stricter check and falls back to the exact one when that finds nothing;
+`HybridAStar(refine_clearance=c)` leaves the search exact and uses the same check on the
+transits of the found plan only (`HybridAStar.refine`): a transit that fails it is searched
+again with it, and kept when that finds nothing.
 
 A transit starts at the face of the object just pushed and ends at the face of the next,
 so near its two ends no clearance can be had: poses whose rear axle is within

@@ -27,6 +27,7 @@ from __future__ import annotations
 import heapq
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -258,6 +259,11 @@ class HybridAStar(TransitPlanner):
         again with the clearance check of `preferred_clearance`, in the same world state,
         and replaced when that finds a path; otherwise it is kept.  The search itself
         keeps its exact transits.  0 keeps every transit.
+    refine_expansions : int >= 1, default 1500
+        Expansion budget of each refinement search (the smaller of it and
+        `max_expansions`).  On the boss-m8 plans 126 of 128 refinement searches succeeded
+        within 1347 expansions (median 65); the two that found nothing would have spent
+        the whole budget (docs/benchmarks.md, "Transit refinement").
 
     Measured with the defaults (one core, a numpy separating-axis `collision_free` taking
     ~40 % of the time): 4 x 5.2 m room with 13 random 0.15 m squares, 600 random queries:
@@ -286,6 +292,7 @@ class HybridAStar(TransitPlanner):
         shortcut: bool = True,
         preferred_clearance: float = 0.0,
         refine_clearance: float = 0.0,
+        refine_expansions: int = 1500,
     ):
         self.heading_bins = _check_number("heading_bins", heading_bins, low=8, integer=True)
         if step is not None:
@@ -327,6 +334,7 @@ class HybridAStar(TransitPlanner):
         self.shortcut = shortcut
         self.preferred_clearance = float(_check_number("preferred_clearance", preferred_clearance, low=0.0))
         self.refine_clearance = float(_check_number("refine_clearance", refine_clearance, low=0.0))
+        self.refine_expansions = _check_number("refine_expansions", refine_expansions, low=1, integer=True)
 
     def __repr__(self) -> str:
         opts = ", ".join(
@@ -336,7 +344,7 @@ class HybridAStar(TransitPlanner):
                 "direction_change_penalty", "steer_penalty", "heuristic_weight",
                 "max_expansions", "analytic_expansion_every", "motion_check_spacing",
                 "validation_spacing", "grid_clearance", "shortcut", "preferred_clearance",
-                "refine_clearance",
+                "refine_clearance", "refine_expansions",
             )
         )  # fmt: skip
         return f"HybridAStar({opts})"
@@ -366,12 +374,17 @@ class HybridAStar(TransitPlanner):
         """A path that keeps `refine_clearance` from the objects for a transit of the final
         plan whose `pieces` come closer (outside the end zones, `clearance.py`), or None:
         the option is off, `pieces` already keep it, the clearance search finds nothing
-        (within `max_expansions`) or `deadline` passes."""
+        (within `refine_expansions`) or `deadline` passes."""
         wide = clearance_query(query, self.refine_clearance) if self.refine_clearance > 0 else None
         if wide is None or (deadline is not None and clock.time_left(deadline) < 0):
             return None
         t0 = time.monotonic()
-        search = _Search(self, wide, deadline)
+        budget = (
+            self.refine_expansions
+            if query.expansion_budget is None
+            else min(self.refine_expansions, query.expansion_budget)
+        )
+        search = _Search(self, replace(wide, expansion_budget=budget), deadline)
         if search._validate(pieces):  # the clearance check at validation_spacing: already clear
             return None
         success, found, status, reason = search.run()
