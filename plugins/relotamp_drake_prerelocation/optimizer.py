@@ -30,6 +30,13 @@ program is `model`, the local solves `program`):
 4. **Exact check.**  Every optimum and every seed is checked by the planner's exact sweep
    (`relotamp.prerelocation_toolkit`, the same gate as the sampler); only accepted
    ones are returned, cheapest first, the rest as `alternatives`.
+5. **Sampled fallback** (`sampled_fallback`, off by default).  When nothing of step 4
+   passes, the sampler's candidate poses (`axis_poses`: every face's push axis at map
+   resolution up to 2 m, orientation kept; what ReloPush-B tries) are checked exactly in
+   the same way, for every departure face (P2 only from the poses whose P1 is free;
+   the poses that fit the room are kept per object pose).  The descents are local:
+   around a fixed obstacle the only prerelocations may be far from both BOSS seeds (a
+   detour around a shelf's end), and an object without any candidate strands the search.
 """
 
 from __future__ import annotations
@@ -52,6 +59,7 @@ from relotamp.interfaces import (
 )
 from relotamp.prerelocation_toolkit import (
     arrival_pushes,
+    axis_poses,
     departure_face_bounds,
     departure_pushes,
     departures_approachable,
@@ -123,6 +131,8 @@ class _Run:
     geometry: _Geometry | None = None
     box: tuple[np.ndarray, np.ndarray] | None = None
     deadline: float = float("inf")
+    #: object pose -> its sampled poses that fit the room (`sampled_fallback`)
+    axis: dict[tuple[int, bytes], np.ndarray] = field(default_factory=dict)
 
 
 @dataclass
@@ -188,7 +198,9 @@ class DrakePrerelocation(PrerelocationOptimizer):
     `straight_spacing` (m, or None): the clearance constraints also sample each push's
     straight every this many metres; None samples it at its end only (the paper's program
     and relopush-boss-v7 and older), which leaves an object in the middle of a long straight
-    to the exact check, so that such an optimum is rejected rather than moved clear."""
+    to the exact check, so that such an optimum is rejected rather than moved clear.
+    `sampled_fallback`: when no optimum and no seed passes the exact check, check the
+    sampler's axis poses too (step 5 of the module's description); off: as before."""
 
     def __init__(
         self,
@@ -204,6 +216,7 @@ class DrakePrerelocation(PrerelocationOptimizer):
         virtual_seeds: bool | list[str] = True,
         straight_tolerance: float = STRAIGHT_TOL,
         straight_spacing: float | None = None,
+        sampled_fallback: bool = False,
     ):
         if seeding not in SEEDINGS:
             raise ValueError(f"seeding must be one of {', '.join(map(repr, SEEDINGS))}, got {seeding!r}")
@@ -239,6 +252,9 @@ class DrakePrerelocation(PrerelocationOptimizer):
         ):
             raise ValueError(f"straight_spacing must be null or a number in [0.01, 10] (m), got {straight_spacing!r}")
         self.straight_spacing = None if straight_spacing is None else float(straight_spacing)
+        if not isinstance(sampled_fallback, bool):
+            raise ValueError(f"sampled_fallback must be true or false, got {sampled_fallback!r}")
+        self.sampled_fallback = sampled_fallback
         self.virtual_seeds, self.virtual_kinds = _virtual_option(virtual_seeds)
         self.straight_tolerance = float(straight_tolerance)
         self.seeding = seeding
@@ -536,6 +552,10 @@ class DrakePrerelocation(PrerelocationOptimizer):
             "runs": runs,
         }
         cut = timed_out or any(r["status"] == TIMED_OUT for r in runs)
+        found = (cands, blockers, approached)
+        if not results and not capped and not cut and self.sampled_fallback:
+            cut, results, found = self._fallback(run, ctx, state, problem, faces, deadline, stats, (t0, c0), found)
+        cands, blockers, approached = found
         if capped:
             reason = f"no prerelocation within the cost cap {cap:.3f} m (departure faces {later} not optimised)"
             stats["faces_not_optimised"] = later
@@ -561,6 +581,78 @@ class DrakePrerelocation(PrerelocationOptimizer):
             PrerelocationResult(True, r.o_pre, r.departure_face, r.p1, r.p2, r.cost, stats=stats) for r in results
         ]
         return PrerelocationResult.ranked(results[: self.max_alternatives], stats)
+
+    def _fallback(self, run: _Run, ctx, state, problem, faces, deadline: float, stats: dict, start, found: tuple):
+        """The sampled fallback (`sampled_fallback`) after the descents found nothing: whether
+        the deadline had passed (then nothing is done), its accepted prerelocations, and
+        `found` (the candidates, their blockers and which had their approach tested, for the
+        failure's reach) with its own added.  Its figures go into `stats`, and the call's
+        times from `start` (wall, CPU) are brought up to date."""
+        if clock.passed(deadline):  # on the run's clock
+            return True, [], found
+        c1 = time.process_time()
+        results, more, tested, n_poses = self._axis_verified(run, ctx, state, problem, faces)
+        cands, blockers, approached = found
+        stats["sampled_fallback"] = {"poses": n_poses, "verified": len(results), "cpu_time": time.process_time() - c1}
+        stats["candidates"] = len(results)
+        stats["cost"] = _num(results[0].cost) if results else None
+        stats["wall_time"], stats["cpu_time"] = time.monotonic() - start[0], time.process_time() - start[1]
+        tested_too = np.concatenate([approached, np.ones(len(tested), dtype=bool)])
+        return False, results, (cands + tested, blockers + more, tested_too)
+
+    @staticmethod
+    def _axis_poses(run: _Run, ctx: PlanningContext, state: WorldState, j: int) -> np.ndarray:
+        """The sampler's poses of object j (`axis_poses`) that fit the room (walls and fixed
+        obstacles: that never changes, so they are kept for the run per object pose)."""
+        key = (j, np.asarray(state.poses[j], dtype=float).tobytes())
+        poses = run.axis.get(key)
+        if poses is None:
+            poses, _ = axis_poses(ctx, state, j)
+            if len(poses):
+                poses = poses[ctx.fits_room(ctx.polygons[j].at(poses))]
+            run.axis[key] = poses
+        return poses
+
+    def _axis_verified(self, run: _Run, ctx, state, problem, faces: list[int]):
+        """The sampler's poses checked exactly as `_verified` checks the seeds, for every
+        departure face: the accepted prerelocations, cheapest first; the objects that
+        blocked each rejected candidate; the candidates (o_pre, b, -1) whose departure's
+        approach was tested; the number of poses.  P2 is swept only from poses whose P1 is
+        free: a candidate whose P1 is blocked stays rejected while one of P1's blockers
+        stays, whatever P2 does."""
+        j, k, g = problem.obj, problem.start_face, problem.goal_face
+        poses = self._axis_poses(run, ctx, state, j)
+        if not len(poses) or not faces:
+            return [], [], [], len(poses)
+        at = ctx.pushing_poses(j, poses)  # (C, K, 3)
+        p1 = arrival_pushes(ctx, state, j, at[:, k], np.full(len(poses), k))
+        blockers = [tuple(np.nonzero(p1.blocked[i])[0].tolist()) for i in np.nonzero(p1.inside & ~p1.free())[0]]
+        first = np.nonzero(p1.free() & (p1.length > 1e-9))[0]
+        if not len(first):
+            return [], blockers, [], len(poses)
+        rows = np.repeat(first, len(faces))  # (pose, face) pairs, pose-major
+        fb = np.tile(np.asarray(faces, dtype=int), len(first))
+        depart = at[rows, fb]
+        p2 = departure_pushes(ctx, state, j, depart, fb, np.full(len(rows), g))
+        blockers += [tuple(np.nonzero(p2.blocked[i])[0].tolist()) for i in np.nonzero(p2.inside & ~p2.free())[0]]
+        ok = p2.free()
+        tested = [(poses[rows[i]], int(fb[i]), -1) for i in np.nonzero(ok)[0]]
+        if ok.any():
+            ok[ok] &= departures_approachable(ctx, state, j, depart[ok])
+        cost = p1.length[rows] + p2.length
+        order = sorted(np.nonzero(ok)[0].tolist(), key=lambda i: (round(float(cost[i]), 9), i))
+        results = [
+            PrerelocationResult(
+                True,
+                o_pre=poses[rows[i]],
+                departure_face=int(fb[i]),
+                p1=(int(p1.word[rows[i]]), p1.segments[rows[i]]),
+                p2=(int(p2.word[i]), p2.segments[i]),
+                cost=float(cost[i]),
+            )
+            for i in order
+        ]
+        return results, blockers, tested, len(poses)
 
     def _face(
         self, run: _Run, program_module, ctx, state, problem, geo: _Geometry, b: int, deadline: float

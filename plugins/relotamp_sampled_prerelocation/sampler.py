@@ -25,7 +25,7 @@ from relotamp.interfaces import (
     PrerelocationStatus,
     WorldState,
 )
-from relotamp.prerelocation_toolkit import arrival_pushes, departure_pushes, departures_approachable
+from relotamp.prerelocation_toolkit import arrival_pushes, axis_poses, departure_pushes, departures_approachable
 
 
 class AxisSampledPrerelocation(PrerelocationOptimizer):
@@ -43,13 +43,7 @@ class AxisSampledPrerelocation(PrerelocationOptimizer):
 
     def candidate_poses(self, ctx: PlanningContext, state: WorldState, obj: int) -> tuple[np.ndarray, np.ndarray]:
         """(C, 3) candidate object poses along the push axes and their distances (C,)."""
-        step = self.step or ctx.resolution
-        t = np.arange(1, int(round(self.max_distance / step)) + 1) * step
-        headings = ctx.pushing_poses(obj, state.poses[obj])[:, 2]
-        dirs = np.stack([np.cos(headings), np.sin(headings)], -1)  # (K, 2) push directions
-        poses = np.repeat(state.poses[obj][None, None], len(dirs), 0).repeat(len(t), 1)
-        poses[..., :2] += dirs[:, None, :] * t[None, :, None]
-        return poses.reshape(-1, 3), np.tile(t, len(dirs))
+        return axis_poses(ctx, state, obj, self.max_distance, self.step)
 
     def _tables(self, ctx: PlanningContext, state: WorldState, obj: int):
         """Every P1 (start face k -> o_pre) and P2 (face b at o_pre -> goal face l) push for

@@ -13,6 +13,10 @@ A prerelocation of object j through o_pre is accepted only when
 
 All three go through the planning run's push cache (`cached_pushes`), so a push evaluated
 once is re-checked only against the objects that moved since.
+
+`axis_poses` gives the candidate o_pre of ReloPush's sampler (the push axes at map-resolution
+steps, orientation kept), which the Drake optimisers also check when their descents find
+nothing (`sampled_fallback`).
 """
 
 from __future__ import annotations
@@ -55,3 +59,19 @@ def departures_approachable(ctx: PlanningContext, state: WorldState, obj: int, X
     needs room behind it for the robot to drive in; the object itself (then at o_pre, in
     front of the robot) is taken out of the room for this."""
     return ctx.approachable(np.asarray(X_depart, dtype=float).reshape(-1, 3), state.with_object(obj, _AWAY))
+
+
+def axis_poses(
+    ctx: PlanningContext, state: WorldState, obj: int, max_distance: float = 2.0, step: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """(C, 3) candidate object poses o_pre along the push axes of object `obj` (each face's
+    push direction from its pose in `state`, orientation kept) at `step` (default the map
+    resolution) up to `max_distance` m, face by face, and their distances (C,): ReloPush's
+    sampled prerelocation poses (paper §IV-B)."""
+    step = step or ctx.resolution
+    t = np.arange(1, int(round(max_distance / step)) + 1) * step
+    headings = ctx.pushing_poses(obj, state.poses[obj])[:, 2]
+    dirs = np.stack([np.cos(headings), np.sin(headings)], -1)  # (K, 2) push directions
+    poses = np.repeat(state.poses[obj][None, None], len(dirs), 0).repeat(len(t), 1)
+    poses[..., :2] += dirs[:, None, :] * t[None, :, None]
+    return poses.reshape(-1, 3), np.tile(t, len(dirs))
