@@ -3,6 +3,7 @@ and compare two such files (docs/benchmarks.md, "relopush-boss-v7: fewer seeds")
 
 usage: .venv/bin/python scripts/ab_plan.py [--method ID] [--option NAME.KEY=VALUE ...] [--plans-dir DIR]
                                           [--clearance] -o OUT.jsonl SOURCE...
+       .venv/bin/python scripts/ab_plan.py [--option ...] -o A.jsonl --paired B.jsonl [--b-option ...] SOURCE...
        .venv/bin/python scripts/ab_plan.py --compare A.jsonl B.jsonl
 
 `relotamp bench` runs presets only; this runs any options, with a 60 s CPU budget per plan
@@ -16,6 +17,11 @@ pushing length.  `--clearance` adds the planned clearance of every transit (the 
 distance of the car's planned footprint to any object outside the 5 cm next to a push of
 it, as `relotamp simulate` measures it; computed after the planning CPU is taken);
 `--plans-dir` writes each plan there.
+
+`--paired B.jsonl` plans each source twice in this one process, with `--option` (to OUT)
+and with `--b-option` (to B.jsonl), A first on every other source: the two sides
+alternate, so they see the same load while only one plan runs at a time (a source already
+in a side's file is not planned again for that side).
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ import argparse
 import hashlib
 import json
 import math
+import os
 import time
 from collections import defaultdict
 from pathlib import Path
@@ -57,41 +64,62 @@ def transit_clearances(task, plan) -> list[float]:
     return out
 
 
+def plan_line(source: str, method: str, options: dict | None, budget: float, plans_dir=None, clearance=False) -> dict:
+    """Plan one source on a CPU budget; its JSON line (and its plan in `plans_dir`)."""
+    t0 = time.process_time()
+    task = load_task(source)
+    result = plan_task(task, method=method, budget=budget, budget_clock="cpu", options=options)
+    cpu = time.process_time() - t0
+    stats = result.context.stats
+    phases = stats.phases
+    line = {
+        "ref": source,
+        "ok": bool(result.success),
+        "cpu": cpu,
+        "plan_cpu": result.plan.meta.cpu_time if result.plan is not None else None,
+        "push": result.plan.metrics.pushing_length if result.success else None,
+        "path": result.plan.metrics.path_length if result.success else None,
+        "calls": stats.optimizer_calls,
+        "nodes": stats.dfs_nodes,
+        "transit_cpu": phases["transit"].cpu_time if "transit" in phases else 0.0,
+        "refine_cpu": phases["transit_refinement"].cpu_time if "transit_refinement" in phases else 0.0,
+        "refined": stats.transits_refined,
+        "pushes": push_digest(result.plan) if result.success else None,
+    }
+    if result.success and clearance:
+        line["clearances"] = transit_clearances(task, result.plan)
+    if result.success and plans_dir:
+        from relotamp.plan.io import save_plan
+
+        name = source.replace("scenario:", "").replace("#", "_").replace("/", "_")
+        save_plan(result.plan, Path(plans_dir) / f"{name}.json")
+    return line
+
+
+def _write(f, line: dict, label: str = "") -> None:
+    f.write(json.dumps(line) + "\n")
+    f.flush()
+    print(label + line["ref"], "ok" if line["ok"] else "FAIL", f"{line['cpu']:.1f} s CPU", flush=True)
+
+
 def run(
     sources: list[str], out: str, method: str, options: dict, budget: float, plans_dir=None, clearance=False
 ) -> None:
     with open(out, "a") as f:
         for source in sources:
-            t0 = time.process_time()
-            task = load_task(source)
-            result = plan_task(task, method=method, budget=budget, budget_clock="cpu", options=options)
-            cpu = time.process_time() - t0
-            stats = result.context.stats
-            phases = stats.phases
-            line = {
-                "ref": source,
-                "ok": bool(result.success),
-                "cpu": cpu,
-                "plan_cpu": result.plan.meta.cpu_time if result.plan is not None else None,
-                "push": result.plan.metrics.pushing_length if result.success else None,
-                "path": result.plan.metrics.path_length if result.success else None,
-                "calls": stats.optimizer_calls,
-                "nodes": stats.dfs_nodes,
-                "transit_cpu": phases["transit"].cpu_time if "transit" in phases else 0.0,
-                "refine_cpu": phases["transit_refinement"].cpu_time if "transit_refinement" in phases else 0.0,
-                "refined": stats.transits_refined,
-                "pushes": push_digest(result.plan) if result.success else None,
-            }
-            if result.success and clearance:
-                line["clearances"] = transit_clearances(task, result.plan)
-            if result.success and plans_dir:
-                from relotamp.plan.io import save_plan
+            _write(f, plan_line(source, method, options, budget, plans_dir, clearance))
 
-                name = source.replace("scenario:", "").replace("#", "_").replace("/", "_")
-                save_plan(result.plan, Path(plans_dir) / f"{name}.json")
-            f.write(json.dumps(line) + "\n")
-            f.flush()
-            print(source, "ok" if line["ok"] else "FAIL", f"{line['cpu']:.1f} s CPU", flush=True)
+
+def run_paired(sources, out_a, out_b, method, options_a, options_b, budget, clearance=False) -> None:
+    """Each source with options A and with options B in this process, A first on every
+    other source (so neither side always runs on the other's warm caches)."""
+    done = {path: set(_read(path)) if os.path.exists(path) else set() for path in (out_a, out_b)}
+    with open(out_a, "a") as fa, open(out_b, "a") as fb:
+        sides = [("A ", fa, out_a, options_a), ("B ", fb, out_b, options_b)]
+        for n, source in enumerate(sources):
+            for label, f, path, options in sides if n % 2 == 0 else sides[::-1]:
+                if source not in done[path]:
+                    _write(f, plan_line(source, method, options, budget, clearance=clearance), label)
 
 
 def _read(path: str) -> dict[str, dict]:
@@ -165,11 +193,16 @@ def main() -> None:
     ap.add_argument("-o", "--out")
     ap.add_argument("--plans-dir", help="write each plan there (NAME_N.json)")
     ap.add_argument("--clearance", action="store_true", help="record every transit's planned clearance")
+    ap.add_argument("--paired", metavar="B.jsonl", help="also plan each source with --b-option, alternately")
+    ap.add_argument("--b-option", action="append", default=[], help="NAME.KEY=VALUE of the paired side B")
     ap.add_argument("--compare", nargs=2, metavar=("A", "B"))
     ap.add_argument("sources", nargs="*", help="task files or scenario:NAME#I")
     args = ap.parse_args()
     if args.compare:
         compare(*args.compare)
+    elif args.out and args.sources and args.paired:
+        options_a, options_b = (parse_options(o) or None for o in (args.option, args.b_option))
+        run_paired(args.sources, args.out, args.paired, args.method, options_a, options_b, args.budget, args.clearance)
     elif args.out and args.sources:
         if args.plans_dir:
             Path(args.plans_dir).mkdir(parents=True, exist_ok=True)
