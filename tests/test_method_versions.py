@@ -33,9 +33,19 @@ VERSIONS = {
         {"forward_check": True, "backjump": True, "prerelocation_screens": True},
         {"virtual_seeds": ["s-cs-virtual", "s-cs-clipped-virtual"], "max_seed_violation": 0.5},
     ),
+    "relopush-boss-v9": (
+        {"forward_check": True, "backjump": True, "prerelocation_screens": True},
+        {
+            "virtual_seeds": ["s-cs-virtual", "s-cs-clipped-virtual"],
+            "max_seed_violation": 0.5,
+            "straight_spacing": 0.4,
+            "sampled_fallback": True,
+        },
+    ),
 }
 #: id -> the transit planner's options, where they are not the presets' common ones
-TRANSIT = {"relopush-boss-v8": {"max_expansions": 4000, "refine_clearance": 0.02}}
+REFINED = {"max_expansions": 4000, "refine_clearance": 0.02}
+TRANSIT = {"relopush-boss-v8": REFINED, "relopush-boss-v9": REFINED}
 #: before a rewrite of the prerelocation program's evaluation: the same algorithm, other rounding
 NOT_BIT_EXACT = {"relopush-bo-v1", "relopush-bo-v2", "relopush-boss-v1", "relopush-boss-v2"}
 
@@ -57,7 +67,7 @@ def test_every_version_is_registered_with_the_options_that_make_it(method_id):
 
 
 def test_the_latest_versions_are_the_presets_under_their_names():
-    for name, latest in (("relopush-bo", "relopush-bo-v5"), ("relopush-boss", "relopush-boss-v8")):
+    for name, latest in (("relopush-bo", "relopush-bo-v5"), ("relopush-boss", "relopush-boss-v9")):
         assert REGISTRY.create("method", name) == REGISTRY.create("method", latest)
     ids = {n for n in REGISTRY.names("method") if n.startswith("relopush-bo")}
     assert ids >= set(VERSIONS)

@@ -1,5 +1,5 @@
 """Registers the built-in method presets: each latest version under its name and its id
-(`relopush-boss` and `relopush-boss-v8`), older versions under their ids."""
+(`relopush-boss` and `relopush-boss-v9`), older versions under their ids."""
 
 from relotamp.hookspecs import hookimpl
 from relotamp_methods.presets import OLDER_PRESETS, PRESETS

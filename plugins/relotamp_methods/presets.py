@@ -35,6 +35,11 @@ BOSS_SEEDS = {"virtual_seeds": ["s-cs-virtual", "s-cs-clipped-virtual"], "max_se
 #: relopush-boss-v8 refines the found plan's transits to 2 cm from the objects where it can
 #: (docs/benchmarks.md, "Transit refinement"): transits that graze a block fail in physics
 REFINED_TRANSITS = {**COMMON["options"]["hybrid-astar"], "refine_clearance": 0.02}
+#: relopush-boss-v9 also samples the pushes' straights in the program (an object in the
+#: middle of a straight was invisible to it) and, where no optimum or seed passes the exact
+#: check, tries the sampler's poses (an object whose only prerelocations lie past a fixed
+#: obstacle the seeds cut through): docs/methods.md, benchmarks.md "relopush-boss-v9"
+BOSS_V9 = {**BOSS_SEEDS, "straight_spacing": 0.4, "sampled_fallback": True}
 
 PRESETS = [
     MethodPreset(
@@ -75,15 +80,15 @@ PRESETS = [
     # cost an eighth of the optimiser's time for a verified optimum in at most 3 of 445
     # successful calls (docs/methods.md, "Seeds worth a descent").  Version 8 refines the
     # transits of the found plan to keep 2 cm from the objects where they can (the search
-    # and the pushes are v7's)
+    # and the pushes are v7's).  Version 9: BOSS_V9
     MethodPreset(
         name="relopush-boss",
-        version=8,
+        version=9,
         sequencer="dfs",
         optimizer="drake-boss",
         **{
             **OPTIMISED,
-            "options": {**OPTIMISED["options"], "drake-boss": BOSS_SEEDS, "hybrid-astar": REFINED_TRANSITS},
+            "options": {**OPTIMISED["options"], "drake-boss": BOSS_V9, "hybrid-astar": REFINED_TRANSITS},
         },
         description="ReloPush-BOSS: depth-first search, prerelocation optimised with Drake from the two BOSS seeds",
     ),
@@ -101,9 +106,16 @@ ROUNDING = (
 )
 
 
-def _older(name: str, version: int, what: str, dfs: dict | None, optimizer_options: dict | None = None) -> MethodPreset:
+def _older(
+    name: str,
+    version: int,
+    what: str,
+    dfs: dict | None,
+    optimizer_options: dict | None = None,
+    transit_options: dict | None = None,
+) -> MethodPreset:
     """An older version of the optimised method `name` as the current components' options."""
-    options = {**COMMON["options"]}
+    options = {**COMMON["options"], **({"hybrid-astar": transit_options} if transit_options else {})}
     if dfs is not None:
         options["dfs"] = dfs
     optimizer = "drake-boss" if name == "relopush-boss" else "drake-bo"
@@ -190,5 +202,13 @@ OLDER_PRESETS = [
         "the transits as the search planned them, no refinement: the same pushes as v8",
         OPTIMISED["options"]["dfs"],
         BOSS_SEEDS,
+    ),
+    _older(
+        "relopush-boss",
+        8,
+        "the program samples a push's straight at its end only; no sampled fallback",
+        OPTIMISED["options"]["dfs"],
+        BOSS_SEEDS,
+        REFINED_TRANSITS,
     ),
 ]
