@@ -63,8 +63,8 @@ def test_presets_plan_with_a_verified_prerelocation(method):
     # v2: the DFS forward check; relopush-boss v3: virtual BOSS seeds; bo v3 / boss v4:
     # backjumping; bo v4 / boss v5: the analysis passes over culprits already learned;
     # bo v5 / boss v6: the prerelocation screens; boss v7: fewer virtual seeds; boss v8:
-    # the found plan's transits refined to 2 cm
-    assert result.plan.meta.method == f"{method}-v{8 if method == 'relopush-boss' else 5}"
+    # the found plan's transits refined to 2 cm; boss v9: straights sampled, sampled fallback
+    assert result.plan.meta.method == f"{method}-v{9 if method == 'relopush-boss' else 5}"
     optimizer = "drake-boss" if method == "relopush-boss" else "drake-bo"
     assert result.plan.meta.components["optimizer"].name == optimizer
     # every call's record is in the context; the plan keeps those of the prerelocation it uses

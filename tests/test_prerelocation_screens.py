@@ -31,10 +31,14 @@ def _problem(ctx, j: int, k: int, l_face: int) -> PrerelocationProblem:
     return PrerelocationProblem(j, k, l_face, starts[k], goals[l_face])
 
 
-def _drake(seeding: str = "boss"):
-    from relotamp_drake_prerelocation.optimizer import DrakePrerelocation
+def _drake(seeding: str = "boss", method: str | None = None):
+    """A fresh optimiser: the component's defaults, or the options `method`'s preset gives it."""
+    from relotamp_drake_prerelocation.optimizer import SEEDINGS, DrakePrerelocation
 
-    return DrakePrerelocation(seeding=seeding)
+    from relotamp.plugin_manager import default_registry
+
+    options = {} if method is None else default_registry().create("method", method).options.get(SEEDINGS[seeding], {})
+    return DrakePrerelocation(seeding=seeding, **options)
 
 
 def test_goal_pose_against_the_wall_is_screened_and_has_no_prerelocation(three_blocks):
@@ -196,10 +200,13 @@ def test_every_skipped_problem_fails_the_full_solve_and_the_plan_is_unchanged(so
     with_screens, skipped = _plan_recording_skips(task, method, monkeypatch)
     assert with_screens.success
     stats = with_screens.context.stats
-    assert len(skipped) == stats.prerelocations_screened + stats.prerelocation_memo_hits >= 100
+    # enough skips to mean something (relopush-boss-v9 skips 76 here: its sampled fallback
+    # names the blockers of the poses it tried, so fewer failures stay remembered)
+    assert len(skipped) == stats.prerelocations_screened + stats.prerelocation_memo_hits >= 60
     assert stats.prerelocation_memo_hits > 0
+    full_solver = _drake(seeding, method)  # the method's own optimiser: its fallback included
     for ctx, state, problem, cap in skipped:
-        full = _drake(seeding).solve(ctx, state, problem, time.monotonic() + 60)
+        full = full_solver.solve(ctx, state, problem, time.monotonic() + 60)
         assert not full.success or round(full.cost, 9) > round(cap, 9)
     without = plan_task(task, method=method, budget=300, options={"dfs": {"prerelocation_screens": False}})
     assert without.success
