@@ -759,12 +759,13 @@ class DrakePrerelocation(PrerelocationOptimizer):
         depart_u = at[np.arange(len(u)), faces[u]]
         p1 = arrival_pushes(ctx, state, j, at[:, k], np.full(len(u), k))
         p2 = departure_pushes(ctx, state, j, depart_u, faces[u], np.full(len(u), g))
-        ok_u = p1.free() & p2.free() & (p1.length > 1e-9)
+        moves = p1.length > 1e-9  # o_pre is not the start pose
+        ok_u = p1.free() & p2.free() & moves
         approached = ok_u[inv]
         if ok_u.any():
             ok_u[ok_u] &= departures_approachable(ctx, state, j, depart_u[ok_u])
         ok, cost = ok_u[inv], (p1.length + p2.length)[inv]
-        swept = (p1.inside & p2.inside & (p1.length > 1e-9))[inv]
+        swept = (p1.inside & p2.inside & moves)[inv]
         hits = (p1.blocked | p2.blocked)[inv]
         blockers = [tuple(np.nonzero(hits[i])[0].tolist()) for i in np.nonzero(swept & hits.any(axis=1))[0]]
         for i, (_, _, run) in enumerate(cands):

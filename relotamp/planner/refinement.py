@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from relotamp.geometry import angle_distance
 from relotamp.interfaces import PathPiece
 from relotamp.interfaces.state import WorldState
 from relotamp.plan.model import PUSH_KINDS, Action
@@ -26,10 +27,6 @@ PHASE = "transit_refinement"
 _GOAL_TOL = 1e-6
 
 
-def _pose(p) -> np.ndarray:
-    return np.array([p.x, p.y, p.theta], dtype=float)
-
-
 def transit_worlds(ctx: PlanningContext, actions: list[Action]) -> list[tuple[int, np.ndarray, np.ndarray, WorldState]]:
     """(action index, start, goal, world state) of every transit of `actions` that ends
     where the next action begins, the object poses replayed from the start state through
@@ -41,10 +38,10 @@ def transit_worlds(ctx: PlanningContext, actions: list[Action]) -> list[tuple[in
         if action.kind == "transit":
             nxt = actions[ai + 1] if ai + 1 < len(actions) else None
             if len(action.segments) == 1 and nxt is not None and nxt.segments:
-                start, goal = _pose(action.segments[0].start), _pose(nxt.segments[0].start)
+                start, goal = np.array(action.segments[0].start.as_tuple()), np.array(nxt.segments[0].start.as_tuple())
                 out.append((ai, start, goal, state.with_robot(start)))
         elif action.kind in PUSH_KINDS and action.object in index and action.object_after is not None:
-            state = state.with_object(index[action.object], _pose(action.object_after))
+            state = state.with_object(index[action.object], np.array(action.object_after.as_tuple()))
     return out
 
 
@@ -80,7 +77,6 @@ def refine_transits(ctx: PlanningContext, actions: list[Action]) -> list[Action]
 def _usable(ctx: PlanningContext, start, goal, pieces: list[PathPiece], state: WorldState) -> bool:
     """Does a refined path end at the goal and pass the exact check at the verifier's spacing?"""
     end = end_pose(start, pieces)
-    dth = (end[2] - goal[2] + np.pi) % (2 * np.pi) - np.pi
-    if max(abs(end[0] - goal[0]), abs(end[1] - goal[1]), abs(dth)) > _GOAL_TOL:
+    if max(abs(end[0] - goal[0]), abs(end[1] - goal[1]), float(angle_distance(end[2], goal[2]))) > _GOAL_TOL:
         return False
     return ctx.pieces_free(start, pieces, state, None, None)[0]
